@@ -1,0 +1,1 @@
+"""The ``sysnav`` command (DESIGN.md section 7)."""

@@ -1,0 +1,55 @@
+"""One ``GridSpec`` maps world x/y to grid row/column everywhere (DESIGN.md section 2).
+
+Row index grows with y and column index with x, so ``grid[row, col]`` drawn with
+``origin="lower"`` is the map as seen from above. Callers never do index arithmetic themselves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    origin_x: float
+    origin_y: float
+    resolution: float
+    rows: int
+    cols: int
+
+    @staticmethod
+    def covering(xmin: float, ymin: float, xmax: float, ymax: float, resolution: float = 0.1,
+                 margin: float = 0.0) -> "GridSpec":
+        """The smallest grid at ``resolution`` covering the box plus ``margin`` on every side."""
+        ox, oy = xmin - margin, ymin - margin
+        cols = int(np.ceil((xmax + margin - ox) / resolution))
+        rows = int(np.ceil((ymax + margin - oy) / resolution))
+        return GridSpec(ox, oy, resolution, max(rows, 1), max(cols, 1))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.rows, self.cols)
+
+    def to_index(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column of each world point (N x 2, or 2); may fall outside the grid."""
+        xy = np.asarray(xy, dtype=float)
+        col = np.floor((xy[..., 0] - self.origin_x) / self.resolution).astype(np.int64)
+        row = np.floor((xy[..., 1] - self.origin_y) / self.resolution).astype(np.int64)
+        return row, col
+
+    def contains(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        return (row >= 0) & (row < self.rows) & (col >= 0) & (col < self.cols)
+
+    def to_world(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        """World x/y of cell centres (N x 2)."""
+        x = self.origin_x + (np.asarray(col, dtype=float) + 0.5) * self.resolution
+        y = self.origin_y + (np.asarray(row, dtype=float) + 0.5) * self.resolution
+        return np.stack([x, y], axis=-1)
+
+    def cell_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """World x and y of every cell centre, each of shape ``(rows, cols)``."""
+        xs = self.origin_x + (np.arange(self.cols) + 0.5) * self.resolution
+        ys = self.origin_y + (np.arange(self.rows) + 0.5) * self.resolution
+        return np.meshgrid(xs, ys)

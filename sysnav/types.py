@@ -1,0 +1,119 @@
+"""Data that crosses the boundaries between levels (DESIGN.md section 3).
+
+Plain dataclasses with numpy arrays, so that every level, the simulator and a real robot's
+driver can produce and consume them without importing each other.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A pose in the map frame: metres and a yaw counter-clockwise from +x (REP-103)."""
+
+    x: float
+    y: float
+    z: float = 0.0
+    yaw: float = 0.0
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y], dtype=float)
+
+    def distance_to(self, other: "Pose") -> float:
+        return math.hypot(self.x - other.x, self.y - other.y)
+
+
+@dataclass
+class Panorama:
+    """An equirectangular 360 degree image (W = 2H), see DESIGN.md section 2 for the pixel angles.
+
+    ``instance`` is the rendered instance-id channel; only the simulated detector may read it, so
+    it travels here for that consumer alone and is ``None`` on a real robot.
+    """
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    pose: Pose
+    instance: np.ndarray | None = None
+    image_id: str = ""
+
+
+@dataclass
+class RGBDImage:
+    """A pinhole RGB-D image (the Habitat profile)."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    pose: Pose
+    hfov: float
+    instance: np.ndarray | None = None
+    image_id: str = ""
+
+
+@dataclass
+class Observation:
+    """What the robot senses at one step: the only input an agent gets besides the goal text."""
+
+    t: float
+    pose: Pose
+    lidar: np.ndarray
+    panorama: Panorama | None = None
+    rgbd: RGBDImage | None = None
+    bumped: bool = False
+
+
+class DiscreteAction(str, Enum):
+    FORWARD = "forward"
+    LEFT = "left"
+    RIGHT = "right"
+    STOP = "stop"
+
+
+@dataclass(frozen=True)
+class Command:
+    """A velocity command in the base frame, a discrete action, or the request to end the episode."""
+
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0
+    action: DiscreteAction | None = None
+    stop: bool = False
+
+    @staticmethod
+    def halt() -> "Command":
+        return Command(stop=True)
+
+
+@dataclass
+class Detection:
+    """One detected object in one image."""
+
+    category: str
+    confidence: float
+    mask: np.ndarray
+    image_id: str = ""
+
+
+@dataclass
+class Constraint:
+    """One goal constraint: ``kind`` is ``attribute``, ``relation`` or ``room``."""
+
+    kind: str
+    value: str
+    relation: str | None = None
+
+
+@dataclass
+class Goal:
+    """A target category with constraints, and the text it was parsed from."""
+
+    category: str
+    constraints: list[Constraint] = field(default_factory=list)
+    text: str = ""

@@ -1,0 +1,1 @@
+"""Pictures: top-down world renders and (later) scene-graph drawings."""

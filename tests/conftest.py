@@ -1,0 +1,29 @@
+"""Shared fixtures: generated worlds are cached per test session, since many tests read them."""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+from sysnav.sim.generator import generate_world
+from sysnav.sim.world import World
+
+N_APARTMENTS = 200
+N_BUILDINGS = 20
+
+
+@functools.lru_cache(maxsize=None)
+def cached_world(kind: str, seed: int, rooms: int | None = None) -> World:
+    return generate_world(kind, seed, rooms)
+
+
+@pytest.fixture(scope="session")
+def apartments() -> list[World]:
+    return [cached_world("apartment", s) for s in range(N_APARTMENTS)]
+
+
+@pytest.fixture(scope="session")
+def buildings() -> list[World]:
+    return [cached_world("building", 1000 + s, 20 + (s * 40) // (N_BUILDINGS - 1))
+            for s in range(N_BUILDINGS)]
