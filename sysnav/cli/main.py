@@ -22,13 +22,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sysnav.cli import world_cmd
+    from sysnav.cli import episodes_cmd, world_cmd
 
     parser = _Parser(prog="sysnav", description="SysNav object navigation: worlds, simulation, "
                                                 "agents and evaluation.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log more")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     world_cmd.register(sub)
+    episodes_cmd.register(sub)
     return parser
 
 

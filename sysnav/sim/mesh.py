@@ -42,12 +42,21 @@ def box_triangles(centers: np.ndarray, sizes: np.ndarray, yaws: np.ndarray) -> n
     return verts[:, _BOX_FACES].reshape(-1, 3, 3)
 
 
+LIGHT = np.array([0.35, 0.25, 0.9]) / np.linalg.norm([0.35, 0.25, 0.9])
+
+
 @dataclass
 class WorldMesh:
+    """Triangles with their owner tags and pre-lit colours (the last row of ``lit_rgb`` is
+    black, for rays that hit nothing: index -1); ``lit_rgba`` packs each colour in a uint32
+    so that a render is one 1-D gather."""
+
     triangles: np.ndarray
     face_tag: np.ndarray
     tags: list[str]
     tag_rgb: np.ndarray
+    lit_rgb: np.ndarray
+    lit_rgba: np.ndarray
 
     @property
     def n_triangles(self) -> int:
@@ -91,4 +100,12 @@ def build_mesh(world: World) -> WorldMesh:
         owner.append(tag)
     tris = box_triangles(np.array(centers), np.array(sizes), np.array(yaws))
     face_tag = np.repeat(np.asarray(owner, dtype=np.int32), 12)
-    return WorldMesh(tris.astype(np.float32), face_tag, tags, np.asarray(rgb, dtype=np.uint8))
+    tag_rgb = np.asarray(rgb, dtype=np.uint8)
+    normal = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    light = 0.6 + 0.4 * np.abs(normal @ LIGHT)
+    lit = np.clip(tag_rgb[face_tag].astype(float) * light[:, None], 0, 255).astype(np.uint8)
+    lit = np.vstack([lit, np.zeros((1, 3), dtype=np.uint8)])
+    rgba = np.concatenate([lit, np.full((len(lit), 1), 255, dtype=np.uint8)], axis=1)
+    packed = np.ascontiguousarray(rgba).view(np.uint32).ravel()
+    return WorldMesh(tris.astype(np.float32), face_tag, tags, tag_rgb, lit, packed)

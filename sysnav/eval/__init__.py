@@ -1,0 +1,1 @@
+"""Evaluation: episodes, scoring, metrics, runners and reports."""

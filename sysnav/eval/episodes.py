@@ -1,0 +1,253 @@
+"""Episodes (``sysnav-episodes/1``): reading, writing, and making them from worlds.
+
+The maker draws goals of four kinds (a plain category, an attribute, a relation, a room) and
+lists in ``target_ids`` every instance that satisfies the goal in truth, then draws a start for
+the paper's difficulty levels: easy (a target in the start room and in view), medium (start
+room, out of view), hard (no target in the start room).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from scipy import ndimage
+
+from sysnav.embodiments import Embodiment, get_embodiment
+from sysnav.jsonio import Reader, read_json, write_json
+from sysnav.sim.simulator import WorldScene
+from sysnav.sim.truth import body_traversability, footprint_distance, visible_from
+from sysnav.sim.world import World, WorldObject
+from sysnav.sim.world_io import load_world
+
+EPISODES_FORMAT = "sysnav-episodes/1"
+DIFFICULTIES = ("easy", "medium", "hard")
+TIME_LIMITS = {"easy": 180.0, "medium": 240.0, "hard": 240.0}
+NEAR_DISTANCE = 1.0
+GOAL_KINDS = ("plain", "attribute", "relation", "room")
+
+
+@dataclass
+class Episode:
+    id: str
+    world: str
+    start: tuple[float, float, float]
+    goal: str
+    target_ids: list[str]
+    time_limit_s: float = 240.0
+    difficulty: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def world_path(self, base: Path) -> Path:
+        p = Path(self.world)
+        return p if p.is_absolute() else (base / p)
+
+
+def load_episodes(path: str | Path) -> list[Episode]:
+    rd = Reader(str(path))
+    doc = read_json(path)
+    rd.check_format(doc, EPISODES_FORMAT)
+    out = []
+    seen: set[str] = set()
+    for i, e in enumerate(rd.array(rd.field(doc, "episodes", "$"), "$.episodes")):
+        p = f"$.episodes[{i}]"
+        e = rd.obj(e, p)
+        eid = rd.string(rd.field(e, "id", p), f"{p}.id")
+        if eid in seen:
+            raise rd.fail(f"{p}.id", f"duplicate episode id {eid!r}")
+        seen.add(eid)
+        world = rd.string(rd.field(e, "world", p), f"{p}.world")
+        start = rd.vector(rd.field(e, "start", p), f"{p}.start", 3)
+        goal = rd.string(rd.field(e, "goal", p), f"{p}.goal")
+        targets = rd.array(e.get("target_ids", []), f"{p}.target_ids")
+        for j, t in enumerate(targets):
+            rd.string(t, f"{p}.target_ids[{j}]")
+        limit = rd.number(e.get("time_limit_s", 240.0), f"{p}.time_limit_s", positive=True)
+        diff = e.get("difficulty")
+        if diff is not None and diff not in DIFFICULTIES:
+            raise rd.fail(f"{p}.difficulty", f"expected one of {', '.join(DIFFICULTIES)}, "
+                                             f"got {diff!r}")
+        known = {"id", "world", "start", "goal", "target_ids", "time_limit_s", "difficulty"}
+        out.append(Episode(eid, world, start, goal, list(targets), limit, diff,
+                           {k: v for k, v in e.items() if k not in known}))
+    return out
+
+
+def save_episodes(episodes: list[Episode], path: str | Path) -> None:
+    eps = []
+    for e in episodes:
+        d: dict[str, Any] = {"id": e.id, "world": e.world, "start": [round(v, 4) for v in e.start],
+                             "goal": e.goal, "target_ids": e.target_ids,
+                             "time_limit_s": e.time_limit_s}
+        if e.difficulty:
+            d["difficulty"] = e.difficulty
+        d.update(e.extra)
+        eps.append(d)
+    write_json(path, {"format": EPISODES_FORMAT, "episodes": eps})
+
+
+def _phrase(name: str) -> str:
+    return name.replace("_", " ")
+
+
+@dataclass(frozen=True)
+class GoalSpec:
+    """A goal as the maker knows it: the text and the truth predicate behind it."""
+
+    text: str
+    kind: str
+    targets: tuple[str, ...]
+
+
+def _near(a: WorldObject, b: WorldObject) -> bool:
+    corners = b.corners_xy()
+    return bool(footprint_distance(a, corners).min() <= NEAR_DISTANCE
+                or footprint_distance(b, a.corners_xy()).min() <= NEAR_DISTANCE)
+
+
+def goal_candidates(world: World) -> dict[str, list[GoalSpec]]:
+    """Every goal the world supports, by kind, with its exact target set.
+
+    Constraint goals are kept only where the constraint discriminates: some instances of the
+    category meet it and some do not (otherwise it is a plain goal in disguise).
+    """
+    by_cat: dict[str, list[WorldObject]] = {}
+    for o in world.objects:
+        by_cat.setdefault(o.category, []).append(o)
+    objs = world.object_by_id()
+    rooms = world.room_by_id()
+    out: dict[str, list[GoalSpec]] = {k: [] for k in GOAL_KINDS}
+
+    def add(kind: str, text: str, chosen: list[WorldObject], pool: list[WorldObject]) -> None:
+        if chosen and (kind == "plain" or len(chosen) < len(pool)):
+            out[kind].append(GoalSpec(text, kind, tuple(sorted(o.id for o in chosen))))
+
+    for cat, pool in sorted(by_cat.items()):
+        add("plain", cat, pool, pool)
+        for colour in sorted({o.color for o in pool if o.color}):
+            add("attribute", f"{cat}, {colour}", [o for o in pool if o.color == colour], pool)
+        supports = sorted({objs[o.support].category for o in pool if o.support})
+        for sup in supports:
+            add("relation", f"{cat}, on the {_phrase(sup)}",
+                [o for o in pool if o.support and objs[o.support].category == sup], pool)
+        for other, others in sorted(by_cat.items()):
+            if other == cat or other in supports:
+                continue
+            near = [o for o in pool if any(_near(o, b) for b in others)]
+            if near and len(near) <= 3:
+                add("relation", f"{cat}, near the {_phrase(other)}", near, pool)
+        for rtype in sorted({rooms[o.room].type for o in pool if o.room}):
+            if rtype in ("unknown", "corridor"):
+                continue
+            add("room", f"{cat}, in the {_phrase(rtype)}",
+                [o for o in pool if o.room and rooms[o.room].type == rtype], pool)
+    return out
+
+
+class EpisodeMaker:
+    """Draws episodes from worlds with an explicit generator: a seed reproduces the file."""
+
+    def __init__(self, embodiment: Embodiment | str = "wheeled") -> None:
+        self.body = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
+
+    def _starts(self, scene: WorldScene) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate start cells (the main free component, off walls) and their rooms."""
+        trav = body_traversability(scene.world, self.body)
+        labels = ndimage.label(trav.free, structure=np.ones((3, 3)))[0]
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        inner = (labels == int(np.argmax(sizes))) & (trav.clearance > self.body.radius + 0.15)
+        rows, cols = np.nonzero(inner)
+        xy = trav.grid.to_world(rows, cols)
+        room_of = np.full(len(xy), "", dtype=object)
+        for room in scene.world.rooms:
+            room_of[shapely.contains_xy(room.shape, xy[:, 0], xy[:, 1])] = room.id
+        return xy, room_of.astype(str)
+
+    def make(self, worlds: list[tuple[str, World]], n: int, seed: int,
+             difficulties: tuple[str, ...] = DIFFICULTIES,
+             kinds: tuple[str, ...] = GOAL_KINDS, id_prefix: str | None = None) -> list[Episode]:
+        rng = np.random.default_rng(seed)
+        prepared = []
+        for ref, world in worlds:
+            scene = WorldScene(world)
+            starts, start_rooms = self._starts(scene)
+            prepared.append((ref, world, scene, starts, start_rooms, goal_candidates(world)))
+        episodes: list[Episode] = []
+        attempts = 0
+        while len(episodes) < n and attempts < n * 40:
+            attempts += 1
+            ref, world, scene, starts, start_rooms, goals = prepared[len(episodes) % len(prepared)]
+            kind = str(rng.choice(kinds))
+            if not goals.get(kind):
+                continue
+            spec = goals[kind][int(rng.integers(len(goals[kind])))]
+            difficulty = str(rng.choice(difficulties))
+            ep = self._draw_start(rng, ref, world, scene, starts, start_rooms, spec, difficulty,
+                                  len(episodes), id_prefix)
+            if ep is not None:
+                episodes.append(ep)
+        if len(episodes) < n:
+            raise RuntimeError(f"could only draw {len(episodes)} of {n} episodes from these "
+                               f"worlds")
+        return episodes
+
+    def _draw_start(self, rng: np.random.Generator, ref: str, world: World, scene: WorldScene,
+                    starts: np.ndarray, start_rooms: np.ndarray, spec: GoalSpec,
+                    difficulty: str, k: int, id_prefix: str | None) -> Episode | None:
+        objs = world.object_by_id()
+        targets = [objs[t] for t in spec.targets]
+        target_rooms = {t.room for t in targets}
+        if difficulty == "hard":
+            pool = np.flatnonzero(~np.isin(start_rooms, list(target_rooms)) & (start_rooms != ""))
+        else:
+            pool = np.flatnonzero(np.isin(start_rooms, list(target_rooms)))
+        if pool.size == 0:
+            return None
+        pick = rng.choice(pool, size=min(pool.size, 64), replace=False)
+        eyes = np.column_stack([starts[pick], np.full(len(pick), self.body.camera_height)])
+        seen = np.zeros(len(pick), dtype=bool)
+        for t in targets:
+            seen |= visible_from(scene.caster, t, eyes)
+        if difficulty == "easy":
+            ok = seen
+        elif difficulty == "medium":
+            ok = ~seen
+        else:
+            ok = np.ones(len(pick), dtype=bool)
+        near = np.zeros(len(pick), dtype=bool)
+        for t in targets:
+            near |= footprint_distance(t, starts[pick]) <= 1.5
+        ok &= ~near
+        if not ok.any():
+            return None
+        i = int(pick[np.flatnonzero(ok)[0]])
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        name = id_prefix or Path(ref).stem
+        return Episode(f"{name}-{k:04d}", ref, (round(float(starts[i, 0]), 3),
+                                                 round(float(starts[i, 1]), 3), round(yaw, 4)),
+                       spec.text, list(spec.targets), TIME_LIMITS[difficulty], difficulty,
+                       {"goal_kind": spec.kind})
+
+
+def make_episodes_file(world_files: list[str | Path], n: int, seed: int, out: str | Path,
+                       embodiment: str = "wheeled",
+                       difficulties: tuple[str, ...] = DIFFICULTIES,
+                       kinds: tuple[str, ...] = GOAL_KINDS) -> list[Episode]:
+    """Make ``n`` episodes over the worlds and write them, with world paths relative to
+    ``out``'s folder so that the pair can be moved together."""
+    out = Path(out)
+    base = out.resolve().parent
+    worlds = []
+    for wf in world_files:
+        wf = Path(wf)
+        rel = os.path.relpath(wf.resolve(), base)
+        worlds.append((rel, load_world(wf)))
+    episodes = EpisodeMaker(embodiment).make(worlds, n, seed, difficulties, kinds)
+    save_episodes(episodes, out)
+    return episodes

@@ -1,0 +1,172 @@
+"""Ray-cast sensors: a Mid-360-like LiDAR, an equirectangular 360 degree camera, a pinhole RGB-D.
+
+Ray directions are precomputed in the sensor frame; each capture rotates them by the yaw and
+casts one batch. Pixel angles follow DESIGN.md section 2: column u has azimuth
+``pi - 2 pi (u + 0.5) / W`` (centre column forward, growing to the left), row v has elevation
+``pi / 2 - pi (v + 0.5) / H``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysnav.sim.raycast import Hits, RayCaster
+
+@dataclass(frozen=True)
+class LidarSpec:
+    """Livox Mid-360: 360 degrees around, -7 to 52 degrees up, non-repetitive pattern."""
+
+    points: int = 20000
+    min_elevation: float = math.radians(-7.0)
+    max_elevation: float = math.radians(52.0)
+    min_range: float = 0.1
+    max_range: float = 40.0
+    range_noise: float = 0.02
+
+
+@dataclass(frozen=True)
+class PanoramaSpec:
+    width: int = 1024
+    height: int = 512
+
+    def __post_init__(self) -> None:
+        if self.width != 2 * self.height:
+            raise ValueError(f"an equirectangular panorama needs width = 2 x height, got "
+                             f"{self.width}x{self.height}")
+
+
+@dataclass(frozen=True)
+class PinholeSpec:
+    """The Habitat ObjectNav camera."""
+
+    width: int = 640
+    height: int = 480
+    hfov: float = math.radians(79.0)
+    min_depth: float = 0.5
+    max_depth: float = 5.0
+
+
+def _rotate_z(v: np.ndarray, yaw: float) -> np.ndarray:
+    """Directions (N x 3, float32) rotated by ``yaw`` about z: one small matrix product."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]], dtype=np.float32)
+    return v @ rot
+
+
+def panorama_angles(spec: PanoramaSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth of each column and elevation of each row (DESIGN.md section 2)."""
+    u = np.arange(spec.width)
+    v = np.arange(spec.height)
+    phi = math.pi - 2 * math.pi * (u + 0.5) / spec.width
+    theta = math.pi / 2 - math.pi * (v + 0.5) / spec.height
+    return phi, theta
+
+
+def panorama_pixel(spec: PanoramaSpec, azimuth: np.ndarray, elevation: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of directions given in the camera frame (the inverse of the above)."""
+    az = np.mod(math.pi - np.asarray(azimuth), 2 * math.pi)
+    u = np.clip(np.floor(az / (2 * math.pi) * spec.width), 0, spec.width - 1).astype(np.int64)
+    v = np.clip(np.floor((math.pi / 2 - np.asarray(elevation)) / math.pi * spec.height), 0,
+                spec.height - 1).astype(np.int64)
+    return v, u
+
+
+def _unit(az: np.ndarray, el: np.ndarray) -> np.ndarray:
+    ce = np.cos(el)
+    return np.stack([ce * np.cos(az), ce * np.sin(az), np.sin(el)], axis=-1)
+
+
+class Lidar:
+    """A registered scan per call: hit points in the world frame, with range noise.
+
+    The Mid-360 pattern never repeats; here each scan draws fresh directions from a rotating
+    low-discrepancy sequence, so successive scans fill in different gaps.
+    """
+
+    def __init__(self, caster: RayCaster, spec: LidarSpec = LidarSpec()) -> None:
+        self.caster = caster
+        self.spec = spec
+        self._bank = [self._pattern(k) for k in range(self.PATTERNS)]
+        self._scan = 0
+
+    PATTERNS = 32
+
+    def _pattern(self, scan: int) -> np.ndarray:
+        s = self.spec
+        k = np.arange(s.points)
+        shift = (scan * 0.7548776662466927) % 1.0
+        az = 2 * math.pi * ((k * 0.6180339887498949 + shift) % 1.0)
+        lo, hi = math.sin(s.min_elevation), math.sin(s.max_elevation)
+        el = np.arcsin(lo + (hi - lo) * (((k + 0.5) / s.points + shift * 0.37) % 1.0))
+        return _unit(az, el).astype(np.float32)
+
+    def directions(self) -> np.ndarray:
+        """The next scan's directions in the sensor frame (a cycle of shifted patterns)."""
+        dirs = self._bank[self._scan % self.PATTERNS]
+        self._scan += 1
+        return dirs
+
+    def scan(self, position: np.ndarray, yaw: float, rng: np.random.Generator) -> np.ndarray:
+        dirs = _rotate_z(self.directions(), yaw)
+        dist = self.caster.distances(position, dirs, max_range=self.spec.max_range,
+                                     min_range=self.spec.min_range)
+        keep = dist > 0
+        r = dist[keep]
+        r += rng.standard_normal(r.size, dtype=np.float32) * np.float32(self.spec.range_noise)
+        return np.asarray(position, dtype=np.float32)[None, :] + dirs[keep] * r[:, None]
+
+
+def shade(caster: RayCaster, hits: Hits) -> np.ndarray:
+    """Flat colours with fixed Lambert shading per triangle: colours stay nameable, and the
+    cost per pixel is one table lookup."""
+    packed = np.take(caster.mesh.lit_rgba, hits.triangle)
+    return packed.view(np.uint8).reshape(-1, 4)[:, :3]
+
+
+class PanoramaCamera:
+    """An equirectangular camera: RGB, range depth (0 = no hit) and the instance channel."""
+
+    def __init__(self, caster: RayCaster, spec: PanoramaSpec = PanoramaSpec()) -> None:
+        self.caster = caster
+        self.spec = spec
+        phi, theta = panorama_angles(spec)
+        az, el = np.meshgrid(phi, theta)
+        self._dirs = _unit(az, el).reshape(-1, 3).astype(np.float32)
+
+    def capture(self, position: np.ndarray, yaw: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        dirs = _rotate_z(self._dirs, yaw)
+        hits = self.caster.cast(position, dirs)
+        h, w = self.spec.height, self.spec.width
+        rgb = shade(self.caster, hits).reshape(h, w, 3)
+        return rgb, hits.distance.reshape(h, w), hits.tag.reshape(h, w)
+
+
+class PinholeCamera:
+    """A pinhole RGB-D camera looking along the heading; depth is along the optical axis."""
+
+    def __init__(self, caster: RayCaster, spec: PinholeSpec = PinholeSpec()) -> None:
+        self.caster = caster
+        self.spec = spec
+        f = (spec.width / 2) / math.tan(spec.hfov / 2)
+        u = np.arange(spec.width) + 0.5 - spec.width / 2
+        v = np.arange(spec.height) + 0.5 - spec.height / 2
+        uu, vv = np.meshgrid(u, v)
+        rays = np.stack([np.full_like(uu, f), -uu, -vv], axis=-1).reshape(-1, 3)
+        self._axial = f / np.linalg.norm(rays, axis=-1)
+        self._dirs = (rays / np.linalg.norm(rays, axis=-1, keepdims=True)).astype(np.float32)
+
+    def capture(self, position: np.ndarray, yaw: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = self.spec
+        dirs = _rotate_z(self._dirs, yaw)
+        hits = self.caster.cast(position, dirs)
+        depth = hits.distance * self._axial
+        valid = (hits.tag >= 0) & (depth >= s.min_depth) & (depth <= s.max_depth)
+        rgb = shade(self.caster, hits).reshape(s.height, s.width, 3)
+        depth = np.where(valid, depth, 0.0).astype(np.float32).reshape(s.height, s.width)
+        return rgb, depth, hits.tag.reshape(s.height, s.width)
