@@ -1,0 +1,147 @@
+"""Episode making and scoring truth."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sysnav.embodiments import get_embodiment
+from sysnav.errors import FormatError
+from sysnav.eval.episodes import (EpisodeMaker, goal_candidates, load_episodes,
+                                  make_episodes_file)
+from sysnav.eval.metrics import spl, spt
+from sysnav.eval.scoring import EpisodeScorer
+from sysnav.sim.simulator import WorldScene
+from sysnav.sim.truth import visible_from
+from sysnav.sim.world_io import save_world
+from sysnav.types import Pose
+
+from tests.conftest import cached_world
+from tests.worlds import two_rooms_world
+
+
+def _targets(world, text):
+    for specs in goal_candidates(world).values():
+        for s in specs:
+            if s.text == text:
+                return sorted(s.targets)
+    return None
+
+
+def test_constraint_goals_list_exactly_the_right_targets():
+    w = two_rooms_world()
+    assert _targets(w, "chair") == ["obj_0", "obj_1", "obj_2"]
+    assert _targets(w, "chair, red") == ["obj_0", "obj_2"]
+    assert _targets(w, "chair, blue") == ["obj_1"]
+    assert _targets(w, "cup, on the table") == ["obj_4"]
+    assert _targets(w, "cup, on the counter") == ["obj_6"]
+    assert _targets(w, "microwave, near the refrigerator") == ["obj_8"]
+    assert _targets(w, "tv_monitor, in the bedroom") == ["obj_10"]
+    assert _targets(w, "tv_monitor, in the living room") == ["obj_11"]
+    assert _targets(w, "chair, in the living room") == ["obj_0", "obj_1"]
+    assert _targets(w, "microwave, black") is None
+
+
+def test_made_episodes_carry_correct_difficulty_and_targets(tmp_path):
+    worlds = []
+    for seed in (21, 22, 23):
+        path = tmp_path / f"apt{seed}.json"
+        save_world(cached_world("apartment", seed), path)
+        worlds.append(path)
+    out = tmp_path / "eps.json"
+    eps = make_episodes_file(worlds, 30, 5, out)
+    again = make_episodes_file(worlds, 30, 5, tmp_path / "eps2.json")
+    assert [e.__dict__ for e in eps] == [e.__dict__ for e in again]
+    assert {e.difficulty for e in eps} == {"easy", "medium", "hard"}
+    assert {e.extra["goal_kind"] for e in eps} == {"plain", "attribute", "relation", "room"}
+    body = get_embodiment("wheeled")
+    loaded = load_episodes(out)
+    assert [e.id for e in loaded] == [e.id for e in eps]
+    for e in loaded:
+        world = cached_world("apartment", int(e.world.removeprefix("apt").removesuffix(".json")))
+        assert e.world_path(out.parent).exists()
+        scene = WorldScene(world)
+        objs = world.object_by_id()
+        targets = [objs[t] for t in e.target_ids]
+        assert sorted(e.target_ids) == _targets(world, e.goal)
+        start_room = world.room_at(e.start[0], e.start[1])
+        in_room = start_room in {t.room for t in targets}
+        eye = np.array([[e.start[0], e.start[1], body.camera_height]])
+        seen = any(visible_from(scene.caster, t, eye)[0] for t in targets)
+        if e.difficulty == "hard":
+            assert not in_room
+        else:
+            assert in_room
+            assert seen == (e.difficulty == "easy")
+        assert e.time_limit_s == (180.0 if e.difficulty == "easy" else 240.0)
+        scorer = EpisodeScorer(scene, body, e.target_ids)
+        assert math.isfinite(scorer.shortest_path(Pose(*e.start[:2], 0.0, e.start[2])))
+
+
+def test_success_needs_distance_and_visibility():
+    w = two_rooms_world()
+    scene = WorldScene(w)
+    body = get_embodiment("wheeled")
+    scorer = EpisodeScorer(scene, body, ["obj_10"])
+    tv = w.object_by_id()["obj_10"]
+    near_in_view = Pose(tv.center[0], tv.center[1] + 0.9, 0.0, 0.0)
+    assert scorer.check(near_in_view).success
+    too_far = Pose(tv.center[0] - 2.0, tv.center[1] + 2.0, 0.0, 0.0)
+    assert not scorer.check(too_far).success
+    behind_wall = Pose(4.5, 1.0, 0.0, 0.0)
+    s = EpisodeScorer(scene, body, ["obj_1"]).check(Pose(5.5, 1.0, 0.0, 0.0))
+    assert not s.success and s.distance < 1.8
+    assert EpisodeScorer(scene, body, ["obj_1"]).check(behind_wall).success
+    start = Pose(1.5, 2.5, 0.0, 0.0)
+    sp = scorer.shortest_path(start)
+    assert math.isfinite(sp) and sp > np.hypot(9.5 - 1.5, 1.0 - 2.5) - 1.0 - 0.6
+    with pytest.raises(ValueError):
+        EpisodeScorer(scene, body, ["obj_99"])
+
+
+def test_spl_and_spt():
+    assert spl(True, 5.0, 10.0) == 0.5
+    assert spl(True, 5.0, 4.0) == 1.0
+    assert spl(False, 5.0, 5.0) == 0.0
+    assert spt(True, 60.0, 240.0) == 0.75
+    assert spt(False, 60.0, 240.0) == 0.0
+    assert spt(True, 300.0, 240.0) == 0.0
+
+
+def test_episode_file_errors(tmp_path):
+    f = tmp_path / "e.json"
+    f.write_text(json.dumps({"format": "sysnav-episodes/1", "episodes": [
+        {"id": "a", "world": "w.json", "start": [0, 0], "goal": "chair"}]}))
+    with pytest.raises(FormatError, match=r"\$\.episodes\[0\]\.start: expected a list of 3"):
+        load_episodes(f)
+    f.write_text(json.dumps({"format": "sysnav-episodes/0", "episodes": []}))
+    with pytest.raises(FormatError, match="unsupported format version"):
+        load_episodes(f)
+
+
+def test_cli_episodes_make(tmp_path):
+    w = tmp_path / "w.json"
+    save_world(cached_world("apartment", 21), w)
+    run = lambda *a: subprocess.run([sys.executable, "-m", "sysnav.cli.main", *a],  # noqa: E731
+                                    capture_output=True, text=True, timeout=300)
+    res = run("episodes", "make", "--world", str(w), "--n", "6", "--seed", "2", "--out",
+              str(tmp_path / "e.json"))
+    assert res.returncode == 0, res.stderr
+    assert len(load_episodes(tmp_path / "e.json")) == 6
+    res = run("episodes", "make", "--world", str(tmp_path / "nope.json"), "--n", "6", "--out",
+              str(tmp_path / "e.json"))
+    assert res.returncode == 2 and "no such file" in res.stderr
+    res = run("episodes", "make", "--world", str(w), "--n", "6", "--difficulty", "brutal",
+              "--out", str(tmp_path / "e.json"))
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_maker_difficulty_subset():
+    world = cached_world("apartment", 24)
+    eps = EpisodeMaker("wheeled").make([("w.json", world)], 8, 1, difficulties=("hard",))
+    assert {e.difficulty for e in eps} == {"hard"}
