@@ -27,3 +27,11 @@ def apartments() -> list[World]:
 def buildings() -> list[World]:
     return [cached_world("building", 1000 + s, 20 + (s * 40) // (N_BUILDINGS - 1))
             for s in range(N_BUILDINGS)]
+
+
+@pytest.fixture(scope="session")
+def encoder():
+    """The real sentence-embedding model (all-MiniLM-L6-v2), loaded offline once."""
+    from sysnav.reasoning.embedding import shared_encoder
+
+    return shared_encoder()

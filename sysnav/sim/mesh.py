@@ -103,7 +103,7 @@ def build_mesh(world: World) -> WorldMesh:
     tag_rgb = np.asarray(rgb, dtype=np.uint8)
     normal = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
-    light = 0.6 + 0.4 * np.abs(normal @ LIGHT)
+    light = 0.65 + 0.35 * np.abs(normal @ LIGHT)
     lit = np.clip(tag_rgb[face_tag].astype(float) * light[:, None], 0, 255).astype(np.uint8)
     lit = np.vstack([lit, np.zeros((1, 3), dtype=np.uint8)])
     rgba = np.concatenate([lit, np.full((len(lit), 1), 255, dtype=np.uint8)], axis=1)

@@ -1,0 +1,111 @@
+"""``OracleReasoner``: an upper bound for ablations that answers from the world's truth.
+
+It lives with the scorer, not with the agent: it reads the world and the episode's targets.
+Rooms the agent segmented are matched to world rooms by polygon overlap (or by centroid when
+the agent has no polygon yet); objects to world objects by the nearest centre of the same
+category.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
+                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
+                                       RoomType)
+from sysnav.sim.world import World
+from sysnav.types import Goal
+
+
+class OracleReasoner:
+    name = "oracle"
+
+    def __init__(self, world: World, target_ids: list[str]) -> None:
+        self.world = world
+        self.targets = [o for o in world.objects if o.id in set(target_ids)]
+        self.target_rooms = {o.room for o in self.targets}
+        self.log = DecisionLog()
+
+    def reset(self, goal: Goal) -> None:
+        self.log.clear()
+
+    def _record(self, kind: str, context: dict, answer: dict, t0: float) -> None:
+        self.log.add(DecisionRecord(kind, context, answer, (time.perf_counter() - t0) * 1000,
+                                    self.name))
+
+    def world_room(self, room: RoomInfo) -> str | None:
+        if room.polygon is not None and len(room.polygon) >= 3:
+            mine = Polygon(room.polygon).buffer(0)
+            best, area = None, 0.0
+            for r in self.world.rooms:
+                a = r.shape.intersection(mine).area
+                if a > area:
+                    best, area = r.id, a
+            if best is not None:
+                return best
+        return self.world.room_at(*room.centroid)
+
+    def _holds_target(self, room: RoomInfo) -> bool:
+        if room.polygon is not None and len(room.polygon) >= 3:
+            mine = Polygon(room.polygon).buffer(0.3)
+            return any(mine.contains(shapely.Point(o.center[0], o.center[1]))
+                       for o in self.targets)
+        return self.world_room(room) in self.target_rooms
+
+    def room_category(self, room: RoomInfo) -> RoomType:
+        t0 = time.perf_counter()
+        rid = self.world_room(room)
+        rtype = self.world.room_by_id()[rid].type if rid else "unknown"
+        ans = RoomType(rtype, 1.0 if rid else 0.0)
+        self._record("room_category", {"room": room.id}, {"type": rtype}, t0)
+        return ans
+
+    def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
+        t0 = time.perf_counter()
+        switch = self._holds_target(new) and not self._holds_target(current)
+        self._record("early_stop", {"current": current.id, "new": new.id}, {"switch": switch}, t0)
+        return EarlyStop(switch, "truth")
+
+    def room_query(self, candidates: list[RoomInfo], goal: Goal,
+                   trajectory: np.ndarray | None = None) -> RoomChoice:
+        t0 = time.perf_counter()
+        holding = [r for r in candidates if self._holds_target(r)]
+        pool = holding or candidates
+        best = min(pool, key=lambda r: (r.distance, r.id))
+        self._record("room_query", {"candidates": [r.id for r in candidates]},
+                     {"room_id": best.id}, t0)
+        return RoomChoice(best.id, "truth")
+
+    def _match(self, obj: ObjectInfo):
+        same = [o for o in self.world.objects if o.category == obj.category] or self.world.objects
+        return min(same, key=lambda o: float(np.hypot(o.center[0] - obj.center[0],
+                                                      o.center[1] - obj.center[1])))
+
+    def object_attribute(self, obj: ObjectInfo, attribute: str) -> AttributeValue:
+        t0 = time.perf_counter()
+        w = self._match(obj)
+        value = w.color if attribute in ("color", "colour") else w.attributes.get(attribute)
+        ans = AttributeValue(str(value) if value is not None else "unknown", 1.0)
+        self._record("object_attribute", {"object": obj.id}, {"value": ans.value}, t0)
+        return ans
+
+    def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
+                 images: list[np.ndarray] | None = None) -> RelationVerdict:
+        from sysnav.eval.episodes import NEAR_DISTANCE
+        from sysnav.sim.truth import footprint_distance
+
+        t0 = time.perf_counter()
+        wa, wb = self._match(a), self._match(b)
+        if relation == "on":
+            holds = wa.support == wb.id
+        elif relation in ("near", "next_to"):
+            holds = bool(footprint_distance(wa, wb.corners_xy()).min() <= NEAR_DISTANCE)
+        else:
+            holds = False
+        self._record("relation", {"a": a.id, "b": b.id, "relation": relation}, {"holds": holds},
+                     t0)
+        return RelationVerdict(holds, 1.0)

@@ -1,0 +1,188 @@
+"""``PriorReasoner``: the offline reasoner, common sense from a sentence-embedding model.
+
+Affinities come from all-MiniLM-L6-v2 with prompts measured on generated apartments
+(``scripts/reasoner_eval.py``): objects and room types each embedded as the mean over a few
+prompt templates ("a {object} in a room", "a {room} in a house", ...), and every room type's mean affinity to the
+whole object vocabulary subtracted first (calibration: without it, generic rooms such as
+"living room" attract every object). A room's relevance to a goal adds three terms: the goal's
+affinity to the room's type, its affinity to the objects seen there (a microwave is found by a
+refrigerator) and whether the goal category itself was seen there; room choice subtracts a
+distance cost. Colours come from the best-view crop, relations from the 3D boxes.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sysnav.reasoning import vocabulary as V
+from sysnav.reasoning.colour import dominant_colour
+from sysnav.reasoning.embedding import TextEncoder, shared_encoder
+from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
+                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
+                                       RoomType)
+from sysnav.reasoning.relations import relation_holds
+from sysnav.types import Goal
+
+_ROOM_TEMPLATES = {
+    "home": ("a {} in a house", "a {}", "inside a {}", "a photo of a {}"),
+    "building": ("a {} in an office building", "a {}", "inside a {}", "a photo of a {}"),
+    "any": ("a {}", "inside a {}", "a photo of a {}"),
+}
+_OBJECT_TEMPLATES = ("a {} in a room", "a room with a {}")
+
+
+def _ensemble(encoder: TextEncoder, templates: tuple[str, ...], words: list[str]) -> np.ndarray:
+    """Mean embedding over prompt templates, renormalised: steadier than any one prompt."""
+    emb = np.mean([encoder.encode([t.format(w) for w in words]) for t in templates], axis=0)
+    return emb / np.linalg.norm(emb, axis=1, keepdims=True)
+
+
+class PriorReasoner:
+    name = "prior"
+
+    def __init__(self, encoder: TextEncoder | None = None, rooms: str = "any",
+                 distance_cost: float = 0.015, switch_margin: float = 0.04,
+                 type_weight: float = 2.0, object_weight: float = 1.0) -> None:
+        if rooms not in V.ROOM_PRESETS:
+            raise ValueError(f"unknown room vocabulary {rooms!r}; choose one of "
+                             f"{', '.join(V.ROOM_PRESETS)}")
+        self.encoder = encoder or shared_encoder()
+        self.room_types = V.ROOM_PRESETS[rooms]
+        self.distance_cost = distance_cost
+        self.switch_margin = switch_margin
+        self.type_weight = type_weight
+        self.object_weight = object_weight
+        self.log = DecisionLog()
+        self._room_emb = _ensemble(self.encoder, _ROOM_TEMPLATES[rooms],
+                                   [V.phrase(t) for t in self.room_types])
+        vocab = self._objects(list(V.OBJECTS))
+        self._base = (vocab @ self._room_emb.T).mean(axis=0)
+        self._room_words = self.encoder.encode([V.phrase(t) for t in self.room_types])
+
+    def _objects(self, categories: list[str]) -> np.ndarray:
+        return _ensemble(self.encoder, _OBJECT_TEMPLATES, [V.phrase(c) for c in categories])
+
+    def reset(self, goal: Goal) -> None:
+        self.log.clear()
+
+    def _record(self, kind: str, context: dict, answer: dict, t0: float) -> None:
+        self.log.add(DecisionRecord(kind, context, answer, (time.perf_counter() - t0) * 1000,
+                                    self.name))
+
+    def type_scores(self, categories: list[str]) -> np.ndarray:
+        """Calibrated affinity of each room type to the set of object categories seen (each
+        category counts once: five chairs say no more about a room than one)."""
+        if not categories:
+            return np.zeros(len(self.room_types))
+        unique = sorted(set(categories))
+        return (self._objects(unique) @ self._room_emb.T - self._base).mean(axis=0)
+
+    def room_category(self, room: RoomInfo) -> RoomType:
+        t0 = time.perf_counter()
+        cats = [o.category for o in room.objects]
+        if not cats:
+            ans = RoomType("unknown", 0.0)
+        else:
+            s = self.type_scores(cats)
+            z = np.exp((s - s.max()) / 0.02)
+            p = z / z.sum()
+            i = int(np.argmax(s))
+            ans = RoomType(self.room_types[i], float(p[i]))
+        self._record("room_category", {"room": room.id, "objects": sorted(set(cats))},
+                     {"type": ans.type, "confidence": round(ans.confidence, 3)}, t0)
+        return ans
+
+    def _room_match(self, room_type: str, wanted: str) -> float:
+        """How well an inferred room type meets a goal's room constraint, in [0, 1]."""
+        if room_type == wanted:
+            return 1.0
+        if room_type == "unknown":
+            return 0.5
+        e = self.encoder.encode([V.phrase(room_type), V.phrase(wanted)])
+        return float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
+
+    def relevance(self, room: RoomInfo, goal: Goal) -> float:
+        """How promising a room is for the goal (higher is better; roughly in [-0.2, 1.5])."""
+        g = self._objects([goal.category])[0]
+        cats = [o.category for o in room.objects]
+        if room.type in self.room_types and room.type_confidence > 0:
+            k = self.room_types.index(room.type)
+            type_term = float(g @ self._room_emb[k] - self._base[k]) * \
+                min(1.0, 0.5 + room.type_confidence)
+        elif cats:
+            s = self.type_scores(cats)
+            w = np.exp((s - s.max()) / 0.02)
+            type_term = float(((g @ self._room_emb.T - self._base) * w).sum() / w.sum())
+        else:
+            type_term = 0.0
+        obj_term = 0.0
+        if cats:
+            sims = self.encoder.encode([f"a {V.phrase(c)}" for c in cats]) @ \
+                self.encoder.encode([f"a {V.phrase(goal.category)}"])[0]
+            obj_term = float(np.sort(sims)[-3:].mean())
+        seen = 1.0 if goal.category in cats else 0.0
+        score = self.type_weight * type_term + self.object_weight * obj_term + seen
+        for c in goal.constraints:
+            if c.kind == "room":
+                score += 0.6 * (self._room_match(room.type, c.value) - 0.5)
+        return score
+
+    def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
+        t0 = time.perf_counter()
+        here, there = self.relevance(current, goal), self.relevance(new, goal)
+        has_target = goal.category in {o.category for o in current.objects}
+        switch = (not has_target) and there > here + self.switch_margin
+        reason = (f"relevance here {here:.2f}, there {there:.2f}" +
+                  ("; a candidate is in this room" if has_target else ""))
+        ans = EarlyStop(switch, reason)
+        self._record("early_stop", {"current": current.summary(), "new": new.summary(),
+                                    "goal": goal.text}, {"switch": switch, "reason": reason}, t0)
+        return ans
+
+    def room_query(self, candidates: list[RoomInfo], goal: Goal,
+                   trajectory: np.ndarray | None = None) -> RoomChoice:
+        t0 = time.perf_counter()
+        if not candidates:
+            raise ValueError("room query with no candidate rooms")
+        scores = {r.id: self.relevance(r, goal) - self.distance_cost * r.distance
+                  for r in candidates}
+        best = max(candidates, key=lambda r: (scores[r.id], -r.distance, r.id))
+        ans = RoomChoice(best.id, f"highest relevance minus distance cost "
+                                  f"({scores[best.id]:.2f})", scores)
+        self._record("room_query", {"candidates": [r.summary() for r in candidates],
+                                    "goal": goal.text},
+                     {"room_id": best.id, "scores": {k: round(v, 3) for k, v in scores.items()}},
+                     t0)
+        return ans
+
+    def object_attribute(self, obj: ObjectInfo, attribute: str) -> AttributeValue:
+        t0 = time.perf_counter()
+        if attribute in ("color", "colour"):
+            if obj.image is None or obj.image.size == 0:
+                ans = AttributeValue("unknown", 0.0)
+            else:
+                mask = obj.image.reshape(-1, obj.image.shape[-1])[:, -1] > 0 \
+                    if obj.image.shape[-1] == 4 else None
+                rgb = obj.image[..., :3].reshape(-1, 3)
+                name, share = dominant_colour(rgb, mask)
+                ans = AttributeValue(name, share)
+        else:
+            value = obj.attributes.get(attribute)
+            ans = AttributeValue(str(value), 0.5) if value is not None else \
+                AttributeValue("unknown", 0.0)
+        self._record("object_attribute", {"object": obj.id, "category": obj.category,
+                                          "attribute": attribute},
+                     {"value": ans.value, "confidence": round(ans.confidence, 3)}, t0)
+        return ans
+
+    def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
+                 images: list[np.ndarray] | None = None) -> RelationVerdict:
+        t0 = time.perf_counter()
+        holds, conf = relation_holds(a, b, relation)
+        ans = RelationVerdict(holds, conf)
+        self._record("relation", {"a": a.id, "b": b.id, "relation": relation},
+                     {"holds": holds, "confidence": round(conf, 3)}, t0)
+        return ans
+

@@ -1,0 +1,240 @@
+"""Reasoners: the VLM client against a local OpenAI-compatible server, the prior, the oracle."""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+import numpy as np
+import pytest
+
+from sysnav.eval.oracle import OracleReasoner
+from sysnav.reasoning.colour import dominant_colour
+from sysnav.reasoning.prior import PriorReasoner
+from sysnav.reasoning.protocol import ObjectInfo, RoomInfo
+from sysnav.reasoning.relations import relation_holds
+from sysnav.reasoning.vlm import VLMConfig, VLMReasoner
+from sysnav.sim.mesh import COLOUR_RGB
+from sysnav.sim.sensors import PanoramaSpec
+from sysnav.sim.simulator import SimConfig, Simulator
+from sysnav.types import Goal, Pose
+
+from tests.worlds import box_room, two_rooms_world
+
+SECRET = "sk-test-SECRET-0123456789"
+
+
+class FakeVLM:
+    """A local chat-completions server whose behaviour each test sets: 'good', 'malformed',
+    'schema', 'slow', '429', '500', or a list of these consumed one per request."""
+
+    def __init__(self) -> None:
+        self.mode: str | list[str] = "good"
+        self.requests: list[dict] = []
+        self.headers: list[dict] = []
+        fake = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *args):  # noqa: D401 - keep the test output clean
+                pass
+
+            def do_POST(self):
+                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+                fake.requests.append(body)
+                fake.headers.append(dict(self.headers))
+                mode = fake.mode.pop(0) if isinstance(fake.mode, list) else fake.mode
+                if mode == "slow":
+                    time.sleep(1.5)
+                if mode in ("429", "500"):
+                    self.send_response(int(mode))
+                    if mode == "429":
+                        self.send_header("Retry-After", "0")
+                    self.end_headers()
+                    return
+                text = fake.answer(body) if mode in ("good", "slow") else (
+                    "{not json" if mode == "malformed" else json.dumps({"unexpected": 1}))
+                payload = json.dumps({"choices": [{"message": {"role": "assistant",
+                                                               "content": text}}]}).encode()
+                self.send_response(200)
+                self.send_header("Content-Type", "application/json")
+                self.send_header("Content-Length", str(len(payload)))
+                self.end_headers()
+                self.wfile.write(payload)
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/v1"
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    @staticmethod
+    def answer(body: dict) -> str:
+        prompt = body["messages"][1]["content"][0]["text"]
+        if "Which uncovered room" in prompt:
+            return "```json\n" + json.dumps({"room_id": "room_b", "reason": "fridge seen"}) + \
+                "\n```"
+        if "Should it stop" in prompt:
+            return json.dumps({"switch": True, "reason": "kitchen next door"})
+        if "What kind of room" in prompt:
+            return json.dumps({"type": "kitchen", "confidence": 0.9})
+        if "What is the" in prompt:
+            return json.dumps({"value": "red", "confidence": 0.8})
+        return json.dumps({"holds": True, "confidence": 0.7})
+
+    def close(self) -> None:
+        self.server.shutdown()
+
+
+@pytest.fixture()
+def fake():
+    f = FakeVLM()
+    yield f
+    f.close()
+
+
+@pytest.fixture(scope="module")
+def prior(encoder):
+    return PriorReasoner(encoder, rooms="home")
+
+
+def _rooms():
+    obj = lambda i, c: ObjectInfo(f"obj_{i}", c, 0.8, (0, 0, 0.5), (0.5, 0.5, 1))  # noqa: E731
+    a = RoomInfo("room_a", objects=[obj(1, "bed"), obj(2, "nightstand")], distance=3.0,
+                 image=np.full((64, 128, 3), 120, dtype=np.uint8))
+    b = RoomInfo("room_b", objects=[obj(3, "refrigerator"), obj(4, "oven")], distance=8.0)
+    return a, b
+
+
+def _vlm(fake, prior, monkeypatch, **kw) -> VLMReasoner:
+    monkeypatch.setenv("SYSNAV_VLM_API_KEY", SECRET)
+    cfg = VLMConfig(fake.url, "test-model", timeout_s=0.5, retries=2, backoff_s=0.01, **kw)
+    return VLMReasoner(cfg, prior, sleep=lambda s: None)
+
+
+def test_vlm_good_answers_are_parsed_and_cached(fake, prior, monkeypatch):
+    vlm = _vlm(fake, prior, monkeypatch)
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    vlm.reset(goal)
+    assert vlm.room_query([a, b], goal).room_id == "room_b"
+    assert vlm.early_stop(a, b, goal).switch is True
+    assert vlm.room_category(a).type == "kitchen"
+    assert vlm.room_query([a, b], goal).room_id == "room_b"
+    assert len(fake.requests) == 3
+    assert vlm.log.fallbacks == 0 and vlm.log.calls == 4
+    req = fake.requests[2]
+    assert req["model"] == "test-model"
+    image = req["messages"][1]["content"][1]["image_url"]["url"]
+    assert image.startswith("data:image/jpeg;base64,")
+    ctx = req["messages"][1]["content"][0]["text"]
+    assert '"objects": {"bed": 1, "nightstand": 1}' in ctx
+    assert fake.headers[0]["Authorization"] == f"Bearer {SECRET}"
+
+
+@pytest.mark.parametrize("mode", ["malformed", "schema", "slow", "429", "500"])
+def test_vlm_faults_fall_back_to_the_prior(fake, prior, monkeypatch, caplog, mode):
+    vlm = _vlm(fake, prior, monkeypatch)
+    fake.mode = mode
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    vlm.reset(goal)
+    with caplog.at_level(logging.DEBUG):
+        choice = vlm.room_query([a, b], goal)
+    expected = prior.room_query([a, b], goal).room_id
+    assert choice.room_id == expected
+    rec = vlm.log.records[-1]
+    assert rec.fallback and rec.error
+    assert len(fake.requests) == 3
+    dumped = json.dumps([r.to_dict() for r in vlm.log.records]) + caplog.text
+    assert SECRET not in dumped
+
+
+def test_vlm_recovers_after_a_transient_error(fake, prior, monkeypatch):
+    vlm = _vlm(fake, prior, monkeypatch)
+    fake.mode = ["429", "good"]
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    vlm.reset(goal)
+    assert vlm.room_query([a, b], goal).room_id == "room_b"
+    assert not vlm.log.records[-1].fallback and len(fake.requests) == 2
+
+
+def test_vlm_never_exceeds_its_budget(fake, prior, monkeypatch):
+    vlm = _vlm(fake, prior, monkeypatch, budget_per_episode=4)
+    fake.mode = "500"
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    vlm.reset(goal)
+    for k in range(5):
+        a.distance = 3.0 + k
+        vlm.room_query([a, b], goal)
+    assert len(fake.requests) == 4
+    assert vlm.log.fallbacks == 5
+    vlm.reset(goal)
+    fake.mode = "good"
+    vlm.room_category(b)
+    assert len(fake.requests) == 5
+
+
+def test_prior_decisions(prior):
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    assert prior.room_query([a, b], goal).room_id == "room_b"
+    assert prior.early_stop(a, b, goal).switch
+    assert prior.room_category(a).type == "bedroom"
+    assert prior.room_category(b).type == "kitchen"
+    bed_goal = Goal("bed", [], "bed")
+    assert not prior.early_stop(a, b, bed_goal).switch
+    rec = prior.log.records[-1]
+    assert rec.kind == "early_stop" and rec.backend == "prior" and rec.latency_ms >= 0
+
+
+def test_relations_from_boxes():
+    table = ObjectInfo("t", "table", 0.9, (2.0, 2.0, 0.375), (1.2, 0.8, 0.75))
+    cup = ObjectInfo("c", "cup", 0.9, (2.2, 2.1, 0.8), (0.08, 0.08, 0.1))
+    chair = ObjectInfo("h", "chair", 0.9, (2.0, 2.8, 0.45), (0.5, 0.5, 0.9))
+    far = ObjectInfo("f", "sofa", 0.9, (7.0, 7.0, 0.4), (2.0, 0.9, 0.8))
+    assert relation_holds(cup, table, "on")[0]
+    assert not relation_holds(chair, table, "on")[0]
+    assert relation_holds(chair, table, "near")[0] and relation_holds(chair, table, "next_to")[0]
+    assert not relation_holds(far, table, "near")[0]
+    assert relation_holds(table, cup, "under")[0]
+
+
+def test_colour_naming_on_rendered_objects():
+    colours = ["red", "blue", "green", "yellow", "white", "black", "brown", "orange",
+               "purple", "pink", "gray", "beige"]
+    from sysnav.sim.world import WorldObject
+    objs = []
+    for i, c in enumerate(colours):
+        a = 2 * np.pi * i / len(colours)
+        objs.append(WorldObject(f"obj_{i}", "box", (4 + 2.2 * np.cos(a), 4 + 2.2 * np.sin(a), 0.6),
+                                (0.5, 0.5, 0.5), float(a), c, {}, "room_0"))
+    world = box_room(8.0, 8.0, objects=objs)
+    sim = Simulator(world, "wheeled", SimConfig(panorama=PanoramaSpec(1024, 512)))
+    pano = sim.reset(Pose(4.0, 4.0, 0.0, 0.3)).panorama
+    for i, c in enumerate(colours):
+        tag = sim.scene.mesh.tag_index()[f"obj_{i}"]
+        mask = pano.instance == tag
+        assert mask.sum() > 50
+        name, share = dominant_colour(pano.rgb, mask)
+        assert name == c, (c, name, COLOUR_RGB[c])
+        assert share > 0.6
+
+
+def test_oracle_reads_the_truth():
+    world = two_rooms_world()
+    oracle = OracleReasoner(world, ["obj_10"])
+    living = RoomInfo("r0", centroid=(2.5, 2.5), polygon=np.array([[0, 0], [5, 0], [5, 5],
+                                                                     [0, 5]]))
+    bedroom = RoomInfo("r1", centroid=(7.5, 2.5), distance=9.0)
+    goal = Goal("tv_monitor", [], "tv_monitor")
+    assert oracle.room_category(living).type == "living_room"
+    assert oracle.room_query([living, bedroom], goal).room_id == "r1"
+    assert oracle.early_stop(living, bedroom, goal).switch
+    cup = ObjectInfo("x", "cup", 0.9, (2.0, 4.0, 0.8), (0.1, 0.1, 0.1))
+    table = ObjectInfo("y", "table", 0.9, (2.0, 4.0, 0.4), (1.2, 0.8, 0.75))
+    assert oracle.relation(cup, table, "on").holds
+    chair = ObjectInfo("z", "chair", 0.9, (1.0, 1.0, 0.45), (0.5, 0.5, 0.9))
+    assert oracle.object_attribute(chair, "color").value == "red"
