@@ -129,6 +129,22 @@ class Simulator:
         self.trajectory.append((self.t, p.x, p.y, p.yaw))
         return self._observe(res.bumped)
 
+    def place(self, pose: Pose, dt: float | None = None) -> Observation:
+        """Move the robot to ``pose`` as a scripted tour does (no dynamics, but never into
+        geometry), advance the clock one step and observe."""
+        if not self.kin.collision.free(np.array([[pose.x, pose.y]]), self.body.radius)[0]:
+            raise ValueError(f"({pose.x:.2f}, {pose.y:.2f}) is inside an obstacle")
+        before = self.true_pose
+        self.kin.reset(pose)
+        moved = math.hypot(pose.x - before.x, pose.y - before.y)
+        self.path_length += moved
+        self.t = round(self.t + (dt or self.config.dt), 9)
+        self.steps += 1
+        p = self.true_pose
+        self.odometry.update(moved, math.remainder(p.yaw - before.yaw, 2 * math.pi))
+        self.trajectory.append((self.t, p.x, p.y, p.yaw))
+        return self._observe(False)
+
     def _observe(self, bumped: bool) -> Observation:
         p = self.true_pose
         est = self.odometry.estimate(p)

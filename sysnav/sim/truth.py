@@ -46,19 +46,21 @@ class Traversability:
 
 
 def obstacle_mask(world: World, grid: GridSpec, obstacle_top: float = OBSTACLE_TOP,
-                  step_height: float = 0.0) -> np.ndarray:
+                  step_height: float = 0.0, touching: bool = False) -> np.ndarray:
     """Cells blocked at floor level: solid walls, and objects the robot can neither pass under
     (bottom below ``obstacle_top``) nor step onto (standing on the floor, top below
-    ``step_height``)."""
+    ``step_height``). ``touching`` marks every cell an obstacle overlaps, not only those whose
+    centre it covers (the right truth for judging a mapped grid)."""
+    pad = grid.resolution / 2 if touching else 0.0
     mask = np.zeros(grid.shape, dtype=bool)
     for foot in solid_wall_footprints(world, z=0.05):
-        draw(mask, grid, foot)
+        draw(mask, grid, foot, pad=pad)
     for obj in world.objects:
         if obj.bottom >= obstacle_top:
             continue
         if obj.bottom <= 0.01 and obj.top <= step_height:
             continue
-        draw(mask, grid, obj.footprint())
+        draw(mask, grid, obj.footprint(), pad=pad)
     return mask
 
 

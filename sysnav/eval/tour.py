@@ -1,0 +1,81 @@
+"""Scripted tours for evaluating perception and mapping: truth shortest paths through every room.
+
+These read the world's truth (they are evaluation tools, like the scorer) and produce poses for
+``Simulator.place``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from sysnav.embodiments import Embodiment
+from sysnav.sim.truth import Traversability, geodesic_field, traversability
+from sysnav.sim.world import World
+from sysnav.sim.raster import draw
+
+_NB = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+
+
+def descend(field: np.ndarray, start: tuple[int, int], max_steps: int = 100000
+            ) -> list[tuple[int, int]]:
+    """Cells from ``start`` down the distance field to a source (field 0)."""
+    path = [start]
+    r, c = start
+    rows, cols = field.shape
+    for _ in range(max_steps):
+        if field[r, c] <= 1e-9:
+            break
+        best = (field[r, c], r, c)
+        for dr, dc in _NB:
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < rows and 0 <= cc < cols and field[rr, cc] < best[0]:
+                best = (field[rr, cc], rr, cc)
+        if (best[1], best[2]) == (r, c):
+            break
+        r, c = best[1], best[2]
+        path.append((r, c))
+    return path
+
+
+def room_tour(world: World, body: Embodiment, rng: np.random.Generator, spacing: float = 0.08,
+              trav: Traversability | None = None) -> list[tuple[float, float, float]]:
+    """Poses (x, y, yaw) along truth shortest paths visiting the most open cell of each room,
+    kept 10 cm further from obstacles than the robot needs."""
+    trav = trav or traversability(world, body.radius + 0.1, 0.1, body.height, body.step_height)
+    labels, _ = ndimage.label(trav.free, structure=np.ones((3, 3)))
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    main = labels == int(np.argmax(sizes))
+    goals = []
+    for room in world.rooms:
+        mask = np.zeros(trav.grid.shape, dtype=bool)
+        draw(mask, trav.grid, room.shape)
+        cand = mask & main
+        if cand.any():
+            clear = np.where(cand, trav.clearance, -1)
+            goals.append(np.unravel_index(int(np.argmax(clear)), clear.shape))
+    order = [goals.pop(int(rng.integers(len(goals))))]
+    while goals:
+        cur = np.array(order[-1])
+        k = int(np.argmin([np.hypot(*(np.array(g) - cur)) for g in goals]))
+        order.append(goals.pop(k))
+    cells: list[tuple[int, int]] = [tuple(order[0])]
+    for a, b in zip(order, order[1:]):
+        src = np.zeros(trav.grid.shape, dtype=bool)
+        src[b] = True
+        field = geodesic_field(trav, src)
+        if not np.isfinite(field[a]):
+            continue
+        cells += descend(field, tuple(a))[1:]
+    xy = trav.grid.to_world(np.array([c[0] for c in cells]), np.array([c[1] for c in cells]))
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    samples = np.arange(0.0, s[-1], spacing)
+    x = np.interp(samples, s, xy[:, 0])
+    y = np.interp(samples, s, xy[:, 1])
+    yaw = np.arctan2(np.gradient(y), np.gradient(x)) if len(x) > 1 else np.zeros(len(x))
+    return [(float(a), float(b), float(math.remainder(c, 2 * math.pi)))
+            for a, b, c in zip(x, y, yaw)]

@@ -1,0 +1,220 @@
+"""3D object instances from panorama masks, LiDAR points and the pose (paper Sec. IV-A).
+
+For each panorama the recent registered scans are projected into the image; the points inside
+a detection's mask are cleaned (the nearest dense range cluster wins, which removes the wall
+seen past an object's edge) and boxed. A detection merges into an existing instance of the same
+or a confusable category whose box it overlaps; labels and confidence accumulate over sightings,
+the best view (largest mask) is kept as an image crop, and an instance that repeated looks
+fail to confirm is dropped.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysnav.perception.detector import confusable
+from sysnav.perception.projection import project_to_panorama
+from sysnav.types import Detection, Panorama
+
+
+@dataclass(frozen=True)
+class FusionConfig:
+    min_points: int = 6
+    range_gap: float = 0.3
+    merge_distance: float = 0.5
+    merge_gap: float = 0.1
+    max_points: int = 3000
+    voxel: float = 0.05
+    confirm_detections: int = 2
+    confirm_confidence: float = 0.75
+    drop_misses: int = 3
+    check_range: float = 5.0
+
+
+@dataclass
+class ObjectInstance:
+    id: str
+    labels: dict[str, float]
+    points: np.ndarray
+    confidence: float
+    detections: int = 1
+    misses: int = 0
+    best_view: np.ndarray | None = None
+    best_pixels: int = 0
+    best_image_id: str = ""
+    first_seen: float = 0.0
+    last_seen: float = 0.0
+    seen_from: list[str] = field(default_factory=list)
+    lo: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    hi: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        self.set_points(self.points)
+
+    def set_points(self, points: np.ndarray) -> None:
+        """Replace the fused points; the box is the 2nd to 98th percentile (robust to strays)."""
+        self.points = points
+        self.lo = np.percentile(points, 2, axis=0)
+        self.hi = np.percentile(points, 98, axis=0)
+
+    @property
+    def category(self) -> str:
+        return max(sorted(self.labels), key=lambda k: self.labels[k])
+
+    @property
+    def center(self) -> np.ndarray:
+        return (self.lo + self.hi) / 2
+
+    @property
+    def size(self) -> np.ndarray:
+        return np.maximum(self.hi - self.lo, 0.02)
+
+    def confirmed(self, cfg: FusionConfig) -> bool:
+        return self.detections >= cfg.confirm_detections or \
+            self.confidence >= cfg.confirm_confidence
+
+
+def _voxel_down(points: np.ndarray, voxel: float, cap: int) -> np.ndarray:
+    k = np.floor(points / voxel).astype(np.int64) + (1 << 20)
+    keys = (k[:, 0] << 42) | (k[:, 1] << 21) | k[:, 2]
+    _, idx = np.unique(keys, return_index=True)
+    pts = points[np.sort(idx)]
+    return pts[:: max(1, len(pts) // cap + 1)] if len(pts) > cap else pts
+
+
+def _box_gap(lo1: np.ndarray, hi1: np.ndarray, lo2: np.ndarray, hi2: np.ndarray) -> float:
+    d = np.maximum(0.0, np.maximum(lo1 - hi2, lo2 - hi1))
+    return float(np.linalg.norm(d))
+
+
+def clean_points(points: np.ndarray, ranges: np.ndarray, gap: float, min_points: int
+                 ) -> np.ndarray:
+    """The nearest range cluster holding enough points (foreground of the mask)."""
+    order = np.argsort(ranges)
+    r = ranges[order]
+    breaks = np.flatnonzero(np.diff(r) > gap) + 1
+    groups = np.split(order, breaks)
+    need = max(min_points, int(0.2 * len(ranges)))
+    for g in groups:
+        if len(g) >= need:
+            return points[g]
+    return points[max(groups, key=len)]
+
+
+class InstanceFusion:
+    def __init__(self, config: FusionConfig = FusionConfig()) -> None:
+        self.config = config
+        self.instances: dict[str, ObjectInstance] = {}
+        self._next = 0
+
+    def confirmed(self) -> list[ObjectInstance]:
+        return [o for o in self.instances.values() if o.confirmed(self.config)]
+
+    def update(self, detections: list[Detection], panorama: Panorama, points: np.ndarray,
+               t: float) -> list[str]:
+        """Fuse one panorama's detections; returns the ids of instances created or changed."""
+        cfg = self.config
+        h, w = panorama.rgb.shape[:2]
+        changed: list[str] = []
+        if len(points) == 0:
+            return changed
+        v, u, rng = project_to_panorama(points, panorama.pose, w, h)
+        label = np.full(h * w, -1, dtype=np.int32)
+        for k, det in enumerate(detections):
+            label[det.mask.ravel()] = k
+        point_label = label[v * w + u]
+        order = np.argsort(point_label, kind="stable")
+        bounds = np.searchsorted(point_label[order], np.arange(len(detections) + 1))
+        matched: set[str] = set()
+        for k, det in enumerate(detections):
+            idx = order[bounds[k]:bounds[k + 1]]
+            if len(idx) < cfg.min_points:
+                continue
+            pts = clean_points(points[idx], rng[idx], cfg.range_gap, cfg.min_points)
+            if len(pts) < cfg.min_points:
+                continue
+            lo, hi = np.percentile(pts, 2, axis=0), np.percentile(pts, 98, axis=0)
+            target = self._match(det.category, lo, hi)
+            pixels = int(det.mask.sum())
+            if target is None:
+                inst = ObjectInstance(f"obj_{self._next}", {det.category: det.confidence},
+                                      _voxel_down(pts, cfg.voxel, cfg.max_points),
+                                      det.confidence, first_seen=t, last_seen=t)
+                self._next += 1
+                self.instances[inst.id] = inst
+            else:
+                inst = target
+                inst.labels[det.category] = inst.labels.get(det.category, 0.0) + det.confidence
+                inst.set_points(_voxel_down(np.vstack([inst.points, pts]), cfg.voxel,
+                                            cfg.max_points))
+                inst.confidence = 1.0 - (1.0 - inst.confidence) * (1.0 - 0.5 * det.confidence)
+                inst.detections += 1
+                inst.last_seen = t
+                inst.misses = max(0, inst.misses - 1)
+            if pixels > inst.best_pixels:
+                inst.best_pixels = pixels
+                inst.best_view = _crop(panorama.rgb, det.mask)
+                inst.best_image_id = panorama.image_id
+            if panorama.image_id and panorama.image_id not in inst.seen_from:
+                inst.seen_from.append(panorama.image_id)
+            matched.add(inst.id)
+            changed.append(inst.id)
+        changed += self._misses(matched, points, rng)
+        return list(dict.fromkeys(changed))
+
+    def _match(self, category: str, lo: np.ndarray, hi: np.ndarray) -> ObjectInstance | None:
+        cfg = self.config
+        best, best_d = None, np.inf
+        c = (lo + hi) / 2
+        for inst in self.instances.values():
+            if not any(confusable(category, k) for k in inst.labels):
+                continue
+            d = float(np.linalg.norm(inst.center - c))
+            gap = _box_gap(lo, hi, inst.lo, inst.hi)
+            if (gap <= cfg.merge_gap or d <= cfg.merge_distance) and d < best_d:
+                best, best_d = inst, d
+        return best
+
+    def _misses(self, matched: set[str], points: np.ndarray, rng: np.ndarray) -> list[str]:
+        """Count a miss for each instance whose box the current points show, in range, that no
+        detection matched; drop instances that keep failing to be confirmed."""
+        cfg = self.config
+        dropped = []
+        near = points[rng <= cfg.check_range]
+        near = near[np.argsort(near[:, 0])]
+        xs = near[:, 0]
+        for inst in list(self.instances.values()):
+            if inst.id in matched:
+                continue
+            lo, hi = inst.lo - 0.05, inst.hi + 0.05
+            a, b = np.searchsorted(xs, [lo[0], hi[0]])
+            cand = near[a:b]
+            inside = np.all((cand[:, 1:] >= lo[1:]) & (cand[:, 1:] <= hi[1:]), axis=1)
+            if inside.sum() < 2 * cfg.min_points:
+                continue
+            inst.misses += 1
+            if inst.misses >= cfg.drop_misses and inst.misses > inst.detections:
+                del self.instances[inst.id]
+                dropped.append(inst.id)
+        return dropped
+
+
+def _crop(rgb: np.ndarray, mask: np.ndarray, pad: int = 4) -> np.ndarray:
+    """The mask's bounding box as RGBA, alpha 255 on the mask (the best-view image)."""
+    rows, cols = np.nonzero(mask)
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, rgb.shape[0])
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, rgb.shape[1])
+    out = np.zeros((r1 - r0, c1 - c0, 4), dtype=np.uint8)
+    out[..., :3] = rgb[r0:r1, c0:c1]
+    out[..., 3] = mask[r0:r1, c0:c1] * 255
+    return out
+
+
+def group_by_category(instances: list[ObjectInstance]) -> dict[str, list[ObjectInstance]]:
+    out: dict[str, list[ObjectInstance]] = defaultdict(list)
+    for o in instances:
+        out[o.category].append(o)
+    return out

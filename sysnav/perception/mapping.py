@@ -1,0 +1,179 @@
+"""Occupancy and terrain maps from registered scans, grown as the robot explores.
+
+Occupancy is a log-odds grid. Cells holding points in the obstacle band (``band_low`` to the
+robot's height above the ground) gain occupied evidence; cells gain free evidence from floor
+returns, from the low part of beams (where a beam runs below ``band_low`` it would have hit any
+obstacle there) and from the robot's own footprint. A beam passing high over a cell says
+nothing about a coffee table beneath it, so the high part of a beam carves nothing; the rest
+stays unknown. Points below the band feed the terrain layer: ground height
+and the height of low steps per cell, from which each embodiment reads what it can cross.
+The grid grows in whole chunks when the robot sees past its edge, so one map serves an
+apartment or a 2,000 m2 building.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysnav.embodiments import Embodiment
+from sysnav.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    resolution: float = 0.1
+    band_low: float = 0.3
+    band_high: float = 1.0
+    floor_tolerance: float = 0.03
+    carve_rays: int = 3000
+    carve_range: float = 8.0
+    hit: float = 0.9
+    miss: float = 0.35
+    clamp: float = 4.0
+    occupied_threshold: float = 1.5
+    free_threshold: float = -0.6
+    initial_size: float = 40.0
+    grow_margin: float = 10.0
+
+    @staticmethod
+    def for_body(body: Embodiment, **kw) -> "MapConfig":
+        return MapConfig(band_high=body.height, **kw)
+
+
+class OccupancyMap:
+    def __init__(self, config: MapConfig = MapConfig(), seed: int = 0) -> None:
+        self.config = config
+        self.grid: GridSpec | None = None
+        self.logodds = np.zeros((0, 0), dtype=np.float32)
+        self.ground = np.zeros((0, 0), dtype=np.float32)
+        self.step = np.zeros((0, 0), dtype=np.float32)
+        self.rng = np.random.default_rng(seed)
+        self.version = 0
+
+    def _alloc(self, grid: GridSpec) -> None:
+        old, self.grid = self.grid, grid
+        lo = np.zeros(grid.shape, dtype=np.float32)
+        gr = np.full(grid.shape, np.nan, dtype=np.float32)
+        st = np.zeros(grid.shape, dtype=np.float32)
+        if old is not None:
+            r0 = int(round((old.origin_y - grid.origin_y) / grid.resolution))
+            c0 = int(round((old.origin_x - grid.origin_x) / grid.resolution))
+            sl = (slice(r0, r0 + old.rows), slice(c0, c0 + old.cols))
+            lo[sl], gr[sl], st[sl] = self.logodds, self.ground, self.step
+        self.logodds, self.ground, self.step = lo, gr, st
+
+    def _ensure(self, xy_min: np.ndarray, xy_max: np.ndarray) -> None:
+        c = self.config
+        if self.grid is None:
+            centre = (xy_min + xy_max) / 2
+            half = c.initial_size / 2
+            ox = np.floor((centre[0] - half) / c.resolution) * c.resolution
+            oy = np.floor((centre[1] - half) / c.resolution) * c.resolution
+            n = int(round(c.initial_size / c.resolution))
+            self._alloc(GridSpec(float(ox), float(oy), c.resolution, n, n))
+        g = self.grid
+        xmax = g.origin_x + g.cols * g.resolution
+        ymax = g.origin_y + g.rows * g.resolution
+        if xy_min[0] >= g.origin_x and xy_min[1] >= g.origin_y and xy_max[0] < xmax and \
+                xy_max[1] < ymax:
+            return
+        m = c.grow_margin
+        nx0 = min(g.origin_x, np.floor((xy_min[0] - m) / c.resolution) * c.resolution)
+        ny0 = min(g.origin_y, np.floor((xy_min[1] - m) / c.resolution) * c.resolution)
+        nx1 = max(xmax, xy_max[0] + m)
+        ny1 = max(ymax, xy_max[1] + m)
+        self._alloc(GridSpec(float(nx0), float(ny0), c.resolution,
+                             int(np.ceil((ny1 - ny0) / c.resolution)),
+                             int(np.ceil((nx1 - nx0) / c.resolution))))
+
+    def update(self, points: np.ndarray, origin: np.ndarray, ground_z: float = 0.0,
+               footprint_radius: float = 0.0) -> None:
+        """Fold one registered scan (N x 3, map frame) taken from ``origin`` into the map;
+        the disc of ``footprint_radius`` under the robot is known free."""
+        c = self.config
+        if len(points) == 0:
+            return
+        pts = np.asarray(points, dtype=np.float32)
+        origin = np.asarray(origin, dtype=np.float32)
+        near = np.linalg.norm(pts[:, :2] - origin[:2], axis=1) <= c.carve_range + 2.0
+        pts = pts[near]
+        if len(pts) == 0:
+            return
+        self._ensure(np.minimum(pts[:, :2].min(0), origin[:2]),
+                     np.maximum(pts[:, :2].max(0), origin[:2]))
+        g = self.grid
+        rel_z = pts[:, 2] - ground_z
+        band = (rel_z >= c.band_low) & (rel_z <= c.band_high)
+        floor = np.abs(rel_z) <= c.floor_tolerance
+        low = (rel_z > c.floor_tolerance) & (rel_z < c.band_low)
+        free = np.zeros(g.shape, dtype=bool)
+        k = min(c.carve_rays, len(pts))
+        pick = self.rng.choice(len(pts), size=k, replace=False) if k < len(pts) else \
+            np.arange(len(pts))
+        vec = pts[pick] - origin
+        length = np.linalg.norm(vec[:, :2], axis=1)
+        stop = np.minimum(length - 1.5 * c.resolution, c.carve_range)
+        ts = np.arange(0.0, c.carve_range, c.resolution * 0.7, dtype=np.float32)
+        frac = ts[None, :] / np.maximum(length, 1e-6)[:, None]
+        sz = origin[2] + vec[:, 2:3] * frac
+        ok = (ts[None, :] < stop[:, None]) & (sz - ground_z <= c.band_low + 0.1)
+        sx = origin[0] + vec[:, 0:1] * frac
+        sy = origin[1] + vec[:, 1:2] * frac
+        r, cc = g.to_index(np.stack([sx[ok], sy[ok]], axis=-1))
+        free[r, cc] = True
+        fr, fc = g.to_index(pts[floor, :2])
+        free[fr, fc] = True
+        if footprint_radius > 0:
+            n = int(np.ceil(footprint_radius / g.resolution))
+            r0, c0 = g.to_index(origin[:2])
+            dr, dc = np.mgrid[-n:n + 1, -n:n + 1]
+            disc = (dr ** 2 + dc ** 2) * g.resolution ** 2 <= footprint_radius ** 2
+            rr, cc2 = r0 + dr[disc], c0 + dc[disc]
+            inside = g.contains(rr, cc2)
+            free[rr[inside], cc2[inside]] = True
+        hr, hc = g.to_index(pts[band, :2])
+        hit = np.zeros(g.shape, dtype=bool)
+        hit[hr, hc] = True
+        self.logodds[free & ~hit] -= c.miss
+        self.logodds[hit] += c.hit
+        np.clip(self.logodds, -c.clamp, c.clamp, out=self.logodds)
+        if floor.any():
+            z = pts[floor, 2]
+            cur = self.ground[fr, fc]
+            self.ground[fr, fc] = np.where(np.isnan(cur), z, np.minimum(cur, z))
+        if low.any():
+            lr, lc = g.to_index(pts[low, :2])
+            np.maximum.at(self.step, (lr, lc), rel_z[low])
+        self.version += 1
+
+    def occupied(self) -> np.ndarray:
+        return self.logodds >= self.config.occupied_threshold
+
+    def free(self) -> np.ndarray:
+        return self.logodds <= self.config.free_threshold
+
+    def known(self) -> np.ndarray:
+        return self.occupied() | self.free()
+
+    def blocked(self, body: Embodiment) -> np.ndarray:
+        """Cells the robot cannot stand in: occupied, or a step higher than it can climb."""
+        return self.occupied() | (self.step > body.step_height)
+
+    def traversable(self, body: Embodiment) -> np.ndarray:
+        """Known-free cells with no step the embodiment cannot climb."""
+        return self.free() & ~(self.step > body.step_height)
+
+    def window(self, centre: tuple[float, float], half: float
+               ) -> tuple[GridSpec, tuple[slice, slice]]:
+        """A rolling local window around ``centre`` (for the local planner): its grid and
+        the slices into the full arrays."""
+        g = self.grid
+        r, c = g.to_index(np.asarray(centre, dtype=float))
+        n = int(round(half / g.resolution))
+        r0, c0 = max(int(r) - n, 0), max(int(c) - n, 0)
+        r1, c1 = min(int(r) + n + 1, g.rows), min(int(c) + n + 1, g.cols)
+        sub = GridSpec(g.origin_x + c0 * g.resolution, g.origin_y + r0 * g.resolution,
+                       g.resolution, r1 - r0, c1 - c0)
+        return sub, (slice(r0, r1), slice(c0, c1))

@@ -1,0 +1,69 @@
+"""One object that turns the observation stream into maps and object instances.
+
+Every agent (SysNav and the baselines) runs the same pipeline, as the paper's comparison does:
+the map takes each scan; at panorama rate the detector runs on the panorama and the masks are
+fused with the last second of registered scans.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysnav.embodiments import Embodiment
+from sysnav.perception.detector import Detector, prompt_list
+from sysnav.perception.instances import FusionConfig, InstanceFusion
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.types import Detection, Observation
+
+
+@dataclass
+class PerceptionTimings:
+    map_ms: list[float] = field(default_factory=list)
+    detect_ms: list[float] = field(default_factory=list)
+    fusion_ms: list[float] = field(default_factory=list)
+
+
+@dataclass
+class PerceptionUpdate:
+    panorama: bool = False
+    detections: list[Detection] = field(default_factory=list)
+    changed: list[str] = field(default_factory=list)
+
+
+class Perception:
+    def __init__(self, body: Embodiment, detector: Detector, goal_categories: list[str],
+                 map_config: MapConfig | None = None,
+                 fusion_config: FusionConfig = FusionConfig(), scan_memory: int = 10,
+                 seed: int = 0) -> None:
+        self.body = body
+        self.detector = detector
+        self.prompts = prompt_list(goal_categories)
+        self.map = OccupancyMap(map_config or MapConfig.for_body(body), seed=seed)
+        self.fusion = InstanceFusion(fusion_config)
+        self.scans: deque[np.ndarray] = deque(maxlen=scan_memory)
+        self.timings = PerceptionTimings()
+
+    def update(self, obs: Observation) -> PerceptionUpdate:
+        t0 = time.perf_counter()
+        origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + self.body.lidar_height])
+        self.map.update(obs.lidar, origin, obs.pose.z, footprint_radius=self.body.radius)
+        self.scans.append(obs.lidar)
+        self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
+        out = PerceptionUpdate()
+        pano = obs.panorama
+        if pano is None:
+            return out
+        t1 = time.perf_counter()
+        dets = self.detector.detect(pano.rgb, self.prompts, pano.image_id, pano.instance,
+                                    pano.depth)
+        t2 = time.perf_counter()
+        points = np.vstack(list(self.scans))
+        changed = self.fusion.update(dets, pano, points, obs.t)
+        t3 = time.perf_counter()
+        self.timings.detect_ms.append((t2 - t1) * 1000)
+        self.timings.fusion_ms.append((t3 - t2) * 1000)
+        return PerceptionUpdate(True, dets, changed)

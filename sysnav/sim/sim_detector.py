@@ -1,0 +1,163 @@
+"""``SimDetector``: detections from the rendered instance channel, with a real detector's errors.
+
+It is one of the three places allowed to read the truth (the honesty rule): it maps instance
+ids to categories. Noise model, per view and per visible instance of a prompted category:
+
+- detection probability: a logistic in effective distance, ``d_eff = d * sqrt(0.5 / s)`` for an
+  object of size ``s`` (its largest side): about 0.85 at 3 m and 0.3 at 8 m for a 0.5 m object
+  (``realistic``); small pixel areas (< ``min_pixels``) are missed more;
+- partial masks: a random band of the mask dropped (up to ``max_mask_loss``) and the edges eaten;
+- confusions: with ``confusion_rate`` a true detection carries a confusable label (sofa /
+  armchair, table / desk, tv_monitor / picture, cabinet / chest_of_drawers, ...);
+- confidences: true ones ``0.4 + 0.5 * Beta(2.5, 2)``, lower with distance; false ones
+  ``0.2 + 0.3 * Beta(2, 2)``;
+- false positives: Poisson(``false_positives``) per view, a blob on a wall or a piece of
+  furniture labelled with a prompted category.
+
+``hard`` doubles the errors of ``realistic``; ``ideal`` has none (every instance with enough
+pixels within 12 m, full masks, true labels).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import ndimage
+
+from sysnav.perception.detector import CONFUSABLE
+from sysnav.sim.mesh import WorldMesh
+from sysnav.sim.world import World
+from sysnav.types import Detection
+
+
+@dataclass(frozen=True)
+class DetectorNoise:
+    d50: float = 6.36
+    scale: float = 1.94
+    min_pixels: int = 40
+    max_mask_loss: float = 0.35
+    confusion_rate: float = 0.05
+    false_positives: float = 0.5
+    max_range: float = 12.0
+    ideal: bool = False
+
+
+PRESETS: dict[str, DetectorNoise] = {
+    "ideal": DetectorNoise(max_mask_loss=0.0, confusion_rate=0.0, false_positives=0.0,
+                           ideal=True, min_pixels=20),
+    "realistic": DetectorNoise(),
+    "hard": DetectorNoise(d50=4.4, scale=1.94, min_pixels=80, max_mask_loss=0.6,
+                          confusion_rate=0.10, false_positives=1.0),
+}
+
+
+class SimDetector:
+    def __init__(self, world: World, mesh: WorldMesh, preset: str | DetectorNoise = "realistic",
+                 seed: int = 0) -> None:
+        if isinstance(preset, str):
+            if preset not in PRESETS:
+                raise ValueError(f"unknown detector preset {preset!r}; choose one of "
+                                 f"{', '.join(PRESETS)}")
+            preset = PRESETS[preset]
+        self.noise = preset
+        self.rng = np.random.default_rng(seed)
+        objs = world.object_by_id()
+        n = len(mesh.tags)
+        self._category = np.array([objs[t].category if t in objs else "" for t in mesh.tags],
+                                  dtype=object)
+        self._size = np.array([max(objs[t].size) if t in objs else 0.0 for t in mesh.tags])
+        self._surface = np.array([t.startswith("wall") or t in objs for t in mesh.tags])
+        self._n = n
+
+    def p_detect(self, distance: np.ndarray, size: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+        nz = self.noise
+        d_eff = np.asarray(distance) * np.sqrt(0.5 / np.maximum(np.asarray(size), 0.05))
+        if nz.ideal:
+            p = (np.asarray(distance) <= nz.max_range).astype(float)
+        else:
+            p = 1.0 / (1.0 + np.exp((d_eff - nz.d50) / nz.scale))
+            p = np.where(np.asarray(distance) <= nz.max_range, p, 0.0)
+        return p * np.clip(np.asarray(pixels) / nz.min_pixels, 0.0, 1.0)
+
+    def _partial(self, mask: np.ndarray) -> np.ndarray:
+        """Drop a band from one side of the mask (left, right or bottom), then maybe erode."""
+        nz = self.noise
+        if nz.max_mask_loss <= 0:
+            return mask
+        rows, cols = np.nonzero(mask)
+        out = mask.copy()
+        loss = self.rng.uniform(0.0, nz.max_mask_loss)
+        side = int(self.rng.integers(3))
+        if side == 0:
+            out[:, : int(cols.min() + (cols.max() - cols.min() + 1) * loss)] = False
+        elif side == 1:
+            out[:, int(cols.max() + 1 - (cols.max() - cols.min() + 1) * loss):] = False
+        else:
+            out[int(rows.max() + 1 - (rows.max() - rows.min() + 1) * loss):, :] = False
+        if out.sum() > 60 and self.rng.random() < 0.5:
+            out = ndimage.binary_erosion(out)
+        return out if out.any() else mask
+
+    def detect(self, rgb: np.ndarray, prompts: list[str], image_id: str = "",
+               instance: np.ndarray | None = None, depth: np.ndarray | None = None
+               ) -> list[Detection]:
+        if instance is None or depth is None:
+            raise ValueError("the simulated detector needs the instance channel and depth")
+        nz = self.noise
+        wanted = set(prompts)
+        flat = instance.ravel()
+        valid = flat >= 0
+        counts = np.bincount(flat[valid], minlength=self._n)
+        dsum = np.bincount(flat[valid], weights=depth.ravel()[valid], minlength=self._n)
+        tags = np.flatnonzero(counts)
+        cats = self._category[tags]
+        keep = np.array([c in wanted and c != "" for c in cats], dtype=bool)
+        tags = tags[keep]
+        dist = dsum[tags] / counts[tags]
+        p = self.p_detect(dist, self._size[tags], counts[tags])
+        hit = self.rng.random(len(tags)) < p
+        dets: list[Detection] = []
+        for tag, d, ok in zip(tags, dist, hit):
+            if not ok:
+                continue
+            mask = instance == tag
+            mask = self._partial(mask)
+            cat = str(self._category[tag])
+            alts = [c for c in CONFUSABLE.get(cat, ()) if c in wanted]
+            if alts and self.rng.random() < nz.confusion_rate:
+                cat = str(self.rng.choice(alts))
+            conf = 0.4 + 0.5 * self.rng.beta(2.5, 2.0)
+            conf = conf if nz.ideal else conf * (1.0 - 0.25 * min(d / nz.max_range, 1.0))
+            dets.append(Detection(cat, float(np.clip(conf, 0.05, 0.99)), mask, image_id))
+        if nz.false_positives > 0 and wanted:
+            dets += self._false_positives(instance, sorted(wanted), image_id)
+        return dets
+
+    def _false_positives(self, instance: np.ndarray, prompts: list[str], image_id: str
+                         ) -> list[Detection]:
+        out = []
+        h, w = instance.shape
+        for _ in range(int(self.rng.poisson(self.noise.false_positives))):
+            for _attempt in range(10):
+                r, c = int(self.rng.integers(h // 4, 3 * h // 4)), int(self.rng.integers(w))
+                tag = instance[r, c]
+                if tag >= 0 and self._surface[tag]:
+                    break
+            else:
+                continue
+            bh, bw = int(self.rng.integers(8, 30)), int(self.rng.integers(8, 40))
+            mask = np.zeros_like(instance, dtype=bool)
+            mask[max(r - bh // 2, 0):r + bh // 2, max(c - bw // 2, 0):c + bw // 2] = True
+            mask &= instance == tag
+            if mask.sum() < 20:
+                continue
+            cat = str(self.rng.choice(prompts[:min(len(prompts), 40)]))
+            conf = 0.2 + 0.3 * self.rng.beta(2.0, 2.0)
+            out.append(Detection(cat, float(conf), mask, image_id))
+        return out
+
+
+def preset(name: str, **changes) -> DetectorNoise:
+    return replace(PRESETS[name], **changes)
+

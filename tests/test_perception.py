@@ -1,0 +1,178 @@
+"""Perception pieces on real ray-cast data: projection, carving, fusion, detector error rates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sysnav.embodiments import get_embodiment
+from sysnav.perception.detector import CONFUSABLE
+from sysnav.perception.instances import FusionConfig, InstanceFusion
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.projection import project_to_panorama
+from sysnav.sim.sensors import PanoramaSpec, panorama_angles
+from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
+from sysnav.sim.truth import body_traversability
+from sysnav.sim.world import WorldObject
+from sysnav.types import Pose
+
+from tests.worlds import box_room
+
+
+def test_a_known_point_projects_to_the_right_pixel():
+    spec = PanoramaSpec(1024, 512)
+    phi, theta = panorama_angles(spec)
+    cam = Pose(1.0, 2.0, 1.2, 0.6)
+    for u, v in [(0, 0), (511, 256), (700, 100), (1023, 511), (300, 400)]:
+        az, el = phi[u] + cam.yaw, theta[v]
+        r = 3.7
+        p = np.array([[cam.x + r * math.cos(el) * math.cos(az),
+                       cam.y + r * math.cos(el) * math.sin(az), cam.z + r * math.sin(el)]])
+        rv, ru, rng = project_to_panorama(p, cam, spec.width, spec.height)
+        assert (int(rv[0]), int(ru[0])) == (v, u)
+        assert rng[0] == pytest.approx(r)
+
+
+def test_carving_frees_the_cells_along_a_beam():
+    m = OccupancyMap(MapConfig(band_high=1.0, carve_rays=100))
+    origin = np.array([0.0, 0.0, 0.5])
+    end = np.array([[6.0, 0.0, 0.0]])
+    for _ in range(3):
+        m.update(np.repeat(end, 1, axis=0), origin, 0.0)
+    g = m.grid
+    for x in np.arange(4.2, 5.7, 0.1):
+        r, c = g.to_index(np.array([x, 0.0]))
+        assert m.free()[r, c], x
+    r, c = g.to_index(np.array([0.5, 2.0]))
+    assert not m.known()[r, c]
+    wall = np.array([[3.0, 1.0, 0.6], [3.0, 1.0, 0.7]])
+    for _ in range(3):
+        m.update(wall, origin, 0.0)
+    r, c = g.to_index(np.array([3.0, 1.0]))
+    assert m.occupied()[r, c]
+
+
+def test_map_grows_and_tracks_a_room(apartments):
+    body = get_embodiment("wheeled")
+    world = box_room(30.0, 6.0)
+    sim = Simulator(world, body, SimConfig(panorama=None))
+    m = OccupancyMap(MapConfig.for_body(body, initial_size=10.0))
+    obs = sim.reset(Pose(2.0, 3.0, 0.0, 0.0))
+    for x in np.arange(2.0, 28.0, 0.5):
+        m.update(obs.lidar, np.array([obs.pose.x, obs.pose.y, body.lidar_height]), 0.0, 0.3)
+        obs = sim.place(Pose(float(x), 3.0, 0.0, 0.0))
+    g = m.grid
+    assert g.cols * g.resolution >= 30.0
+    r, c = g.to_index(np.array([15.0, 5.97]))
+    assert m.occupied()[r, c]
+    r, c = g.to_index(np.array([15.0, 3.0]))
+    assert m.free()[r, c]
+
+
+def _chair(i, x, y):
+    return WorldObject(f"obj_{i}", "chair", (x, y, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                       "room_0")
+
+
+def _fuse_views(world, poses, preset="ideal"):
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body, SimConfig(panorama_period=0.1))
+    det = SimDetector(world, scene.mesh, preset, seed=1)
+    fusion = InstanceFusion(FusionConfig())
+    obs = sim.reset(poses[0])
+    scans = []
+    for p in poses[1:] + [poses[-1]]:
+        scans = (scans + [obs.lidar])[-5:]
+        pano = obs.panorama
+        dets = det.detect(pano.rgb, ["chair"], pano.image_id, pano.instance, pano.depth)
+        fusion.update(dets, pano, np.vstack(scans), obs.t)
+        obs = sim.place(p)
+    return fusion
+
+
+def test_two_views_of_one_chair_fuse_into_one_instance():
+    world = box_room(8.0, 8.0, objects=[_chair(0, 4.0, 4.0)])
+    poses = [Pose(2.0, 4.0, 0.0, 0.0)] * 3 + [Pose(4.0, 6.5, 0.0, -1.57)] * 3
+    fusion = _fuse_views(world, poses)
+    chairs = [o for o in fusion.instances.values() if o.category == "chair"]
+    assert len(chairs) == 1
+    c = chairs[0]
+    assert np.linalg.norm(c.center[:2] - np.array([4.0, 4.0])) < 0.2
+    assert c.detections >= 4 and len(c.seen_from) >= 2
+    assert c.best_view is not None and c.best_view.shape[-1] == 4
+
+
+def test_two_chairs_side_by_side_stay_two():
+    world = box_room(8.0, 8.0, objects=[_chair(0, 4.0, 3.7), _chair(1, 4.0, 4.35)])
+    poses = [Pose(2.0, 4.0, 0.0, 0.0)] * 3 + [Pose(6.0, 4.0, 0.0, 3.14)] * 3
+    fusion = _fuse_views(world, poses)
+    chairs = sorted([o for o in fusion.instances.values() if o.category == "chair"],
+                    key=lambda o: o.center[1])
+    assert len(chairs) == 2
+    assert abs(chairs[0].center[1] - 3.7) < 0.2 and abs(chairs[1].center[1] - 4.35) < 0.2
+
+
+def test_sim_detector_recall_falls_with_distance():
+    """Per view, a 0.5 m object: about 0.85 at 3 m, about 0.3 at 8 m (realistic preset)."""
+    objs = [WorldObject("obj_0", "box", (4.0, 3.0, 0.6), (0.5, 0.5, 0.5), 0.0, "brown", {},
+                        "room_0"),
+            WorldObject("obj_1", "box", (9.0, 3.0, 0.6), (0.5, 0.5, 0.5), 0.0, "brown", {},
+                        "room_0")]
+    world = box_room(12.0, 6.0, objects=objs)
+    scene = WorldScene(world)
+    sim = Simulator(scene, "wheeled", SimConfig())
+    pano = sim.reset(Pose(1.0, 3.0, 0.0, 0.0)).panorama
+    rates = {}
+    for preset in ("ideal", "realistic", "hard"):
+        det = SimDetector(world, scene.mesh, preset, seed=5)
+        hits = {"obj_0": 0, "obj_1": 0}
+        for _ in range(300):
+            for d in det.detect(pano.rgb, ["box"], "p", pano.instance, pano.depth):
+                tags, counts = np.unique(pano.instance[d.mask], return_counts=True)
+                name = sim.instance_id(int(tags[np.argmax(counts)]))
+                if name in hits and d.category == "box":
+                    hits[name] += 1
+        rates[preset] = (hits["obj_0"] / 300, hits["obj_1"] / 300)
+    near, far = rates["realistic"]
+    assert 0.75 <= near <= 0.92 and 0.2 <= far <= 0.4
+    assert rates["ideal"] == (1.0, 1.0)
+    assert rates["hard"][0] < near and rates["hard"][1] < far
+
+
+def test_sim_detector_confusions_false_positives_and_confidences(apartments):
+    body = get_embodiment("wheeled")
+    confused = true_dets = fps = views = 0
+    conf_true, conf_false = [], []
+    for world in apartments[:8]:
+        scene = WorldScene(world)
+        det = SimDetector(world, scene.mesh, "realistic", seed=3)
+        sim = Simulator(scene, body, SimConfig())
+        trav = body_traversability(world, body)
+        rows, cols = np.nonzero(trav.free & (trav.clearance > 0.6))
+        objs = world.object_by_id()
+        prompts = sorted({o.category for o in world.objects})
+        for k in np.linspace(0, len(rows) - 1, 6).astype(int):
+            xy = trav.grid.to_world(rows[k], cols[k])
+            pano = sim.reset(Pose(float(xy[0]), float(xy[1]), 0.0, 0.0)).panorama
+            views += 1
+            for d in det.detect(pano.rgb, prompts, pano.image_id, pano.instance, pano.depth):
+                tags, counts = np.unique(pano.instance[d.mask], return_counts=True)
+                name = sim.instance_id(int(tags[np.argmax(counts)]))
+                truth = objs[name].category if name in objs else None
+                if truth is not None and (d.category == truth or
+                                          d.category in CONFUSABLE.get(truth, ())):
+                    true_dets += 1
+                    confused += d.category != truth
+                    conf_true.append(d.confidence)
+                else:
+                    fps += 1
+                    conf_false.append(d.confidence)
+    assert true_dets > 200
+    assert 0.02 <= confused / true_dets <= 0.1
+    assert 0.2 <= fps / views <= 1.0
+    assert 0.4 <= np.median(conf_true) <= 0.9 and np.median(conf_false) < 0.5
+    assert np.percentile(conf_true, 10) >= 0.35 and np.percentile(conf_false, 90) <= 0.55
