@@ -1,5 +1,10 @@
 """Every embodiment's numbers, in one place (DESIGN.md section 6).
 
+The Mid-360 covers -7 to 52 degrees of elevation. Mounted upright at 0.75 m it cannot see the
+floor within 6 m, nor a coffee table within 2.7 m, so the robots here carry it upside down
+(``lidar_inverted``: -52 to 7 degrees), as legged robots commonly do: the floor is seen from
+under a metre out, and obstacles around the base are never blind.
+
 The simulator's kinematics and the base autonomy's motion modules both read these, so a robot
 is described once. Speeds in m/s and rad/s, accelerations per second, lengths in metres.
 """
@@ -24,6 +29,7 @@ class Embodiment:
     step_height: float
     lidar_height: float
     camera_height: float
+    lidar_inverted: bool = True
     discrete: bool = False
     forward_step: float = 0.25
     turn_step: float = math.radians(30)
@@ -34,9 +40,9 @@ class Embodiment:
 
 
 EMBODIMENTS: dict[str, Embodiment] = {
-    # Mecanum wheels: holonomic and fast, but only crosses door sills.
+    # Mecanum wheels: holonomic and fast, but only crosses door sills (up to 8 cm).
     "wheeled": Embodiment("wheeled", radius=0.3, height=1.0, max_vx=1.5, max_vx_back=1.0,
-                          max_vy=1.0, max_wz=1.5, acc_lin=1.5, acc_ang=3.0, step_height=0.04,
+                          max_vy=1.0, max_wz=1.5, acc_lin=1.5, acc_ang=3.0, step_height=0.08,
                           lidar_height=0.75, camera_height=1.05),
     # Go2-like quadruped: holonomic at lower speed, climbs low steps.
     "quadruped": Embodiment("quadruped", radius=0.3, height=0.6, max_vx=1.0, max_vx_back=0.5,

@@ -36,7 +36,7 @@ def test_lidar_ranges_match_a_box_room():
     origin = np.array([2.0, 1.5, get_embodiment("wheeled").lidar_height])
     rel = pts - origin
     elev = np.degrees(np.arcsin(rel[:, 2] / np.linalg.norm(rel, axis=1)))
-    assert elev.min() > -7.5 and elev.max() < 52.5
+    assert elev.min() > -52.5 and elev.max() < 7.5 and elev.min() < -45 and elev.max() > 5
     az = np.arctan2(rel[:, 1], rel[:, 0])
     assert np.histogram(az, bins=12)[0].min() > 0.06 * len(pts)
     second = sim.step(Command()).lidar

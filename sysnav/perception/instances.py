@@ -32,6 +32,7 @@ class FusionConfig:
     confirm_confidence: float = 0.75
     drop_misses: int = 3
     check_range: float = 5.0
+    floor_clearance: float = 0.06
 
 
 @dataclass
@@ -114,11 +115,15 @@ class InstanceFusion:
         return [o for o in self.instances.values() if o.confirmed(self.config)]
 
     def update(self, detections: list[Detection], panorama: Panorama, points: np.ndarray,
-               t: float) -> list[str]:
-        """Fuse one panorama's detections; returns the ids of instances created or changed."""
+               t: float, ground_z: float = 0.0) -> list[str]:
+        """Fuse one panorama's detections; returns the ids of instances created or changed.
+
+        Floor returns are dropped first: seen from the LiDAR below the camera, the floor just
+        in front of an object projects into the object's mask."""
         cfg = self.config
         h, w = panorama.rgb.shape[:2]
         changed: list[str] = []
+        points = points[points[:, 2] > ground_z + cfg.floor_clearance]
         if len(points) == 0:
             return changed
         v, u, rng = project_to_panorama(points, panorama.pose, w, h)

@@ -23,11 +23,11 @@ from sysnav.grid import GridSpec
 
 @dataclass(frozen=True)
 class MapConfig:
-    resolution: float = 0.1
+    resolution: float = 0.05
     band_low: float = 0.3
     band_high: float = 1.0
-    floor_tolerance: float = 0.03
-    carve_rays: int = 3000
+    floor_tolerance: float = 0.06
+    carve_rays: int = 2000
     carve_range: float = 8.0
     hit: float = 0.9
     miss: float = 0.35
@@ -115,7 +115,7 @@ class OccupancyMap:
         vec = pts[pick] - origin
         length = np.linalg.norm(vec[:, :2], axis=1)
         stop = np.minimum(length - 1.5 * c.resolution, c.carve_range)
-        ts = np.arange(0.0, c.carve_range, c.resolution * 0.7, dtype=np.float32)
+        ts = np.arange(0.0, c.carve_range, c.resolution * 0.8, dtype=np.float32)
         frac = ts[None, :] / np.maximum(length, 1e-6)[:, None]
         sz = origin[2] + vec[:, 2:3] * frac
         ok = (ts[None, :] < stop[:, None]) & (sz - ground_z <= c.band_low + 0.1)

@@ -62,7 +62,7 @@ class Perception:
                                     pano.depth)
         t2 = time.perf_counter()
         points = np.vstack(list(self.scans))
-        changed = self.fusion.update(dets, pano, points, obs.t)
+        changed = self.fusion.update(dets, pano, points, obs.t, obs.pose.z)
         t3 = time.perf_counter()
         self.timings.detect_ms.append((t2 - t1) * 1000)
         self.timings.fusion_ms.append((t3 - t2) * 1000)

@@ -87,9 +87,11 @@ class Lidar:
     low-discrepancy sequence, so successive scans fill in different gaps.
     """
 
-    def __init__(self, caster: RayCaster, spec: LidarSpec = LidarSpec()) -> None:
+    def __init__(self, caster: RayCaster, spec: LidarSpec = LidarSpec(),
+                 inverted: bool = False) -> None:
         self.caster = caster
         self.spec = spec
+        self.inverted = inverted
         self._bank = [self._pattern(k) for k in range(self.PATTERNS)]
         self._scan = 0
 
@@ -102,6 +104,8 @@ class Lidar:
         az = 2 * math.pi * ((k * 0.6180339887498949 + shift) % 1.0)
         lo, hi = math.sin(s.min_elevation), math.sin(s.max_elevation)
         el = np.arcsin(lo + (hi - lo) * (((k + 0.5) / s.points + shift * 0.37) % 1.0))
+        if self.inverted:
+            el = -el
         return _unit(az, el).astype(np.float32)
 
     def directions(self) -> np.ndarray:

@@ -67,7 +67,7 @@ class Simulator:
         self.config = config or (SimConfig.habitat() if self.body.discrete else SimConfig())
         self.seed = seed
         self.kin = Kinematics(self.body, self.scene.collision(self.body))
-        self.lidar = Lidar(self.scene.caster, self.config.lidar)
+        self.lidar = Lidar(self.scene.caster, self.config.lidar, self.body.lidar_inverted)
         self.panorama_camera = (PanoramaCamera(self.scene.caster, self.config.panorama)
                                 if self.config.panorama else None)
         self.rgbd_camera = (PinholeCamera(self.scene.caster, self.config.rgbd)

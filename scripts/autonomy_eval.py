@@ -1,0 +1,97 @@
+"""Base autonomy over generated apartments: drive to random reachable waypoints with each
+embodiment, on the robot's own LiDAR map; print the share reached, collisions and mean speed.
+
+Run: ``python scripts/autonomy_eval.py [--worlds 50] [--waypoints 10] [--workers 2]``.
+The waypoints are drawn from the truth traversability grid (the script is the examiner); the
+robot sees only its LiDAR.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from scipy import ndimage
+
+from sysnav.control.base_autonomy import BaseAutonomy
+from sysnav.embodiments import get_embodiment
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.sim.generator import generate_world
+from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
+from sysnav.sim.truth import body_traversability
+from sysnav.types import Pose
+
+EMBODIMENTS = ("wheeled", "quadruped", "humanoid")
+
+
+def run_world(args: tuple[int, int, float]) -> list[dict]:
+    seed, n_wp, limit = args
+    world = generate_world("apartment", seed)
+    scene = WorldScene(world)
+    out = []
+    for name in EMBODIMENTS:
+        body = get_embodiment(name)
+        rng = np.random.default_rng(seed)
+        trav = body_traversability(world, body)
+        labels, _ = ndimage.label(trav.free, structure=np.ones((3, 3)))
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        ok = (labels == int(np.argmax(sizes))) & (trav.clearance > body.radius + 0.2)
+        rows, cols = np.nonzero(ok)
+        picks = rng.choice(len(rows), size=n_wp + 1, replace=False)
+        pts = trav.grid.to_world(rows[picks], cols[picks])
+        sim = Simulator(scene, body, SimConfig(panorama=None), seed=seed)
+        occ = OccupancyMap(MapConfig.for_body(body), seed=seed)
+        nav = BaseAutonomy(body)
+        obs = sim.reset(Pose(float(pts[0, 0]), float(pts[0, 1]), 0.0, 0.0))
+        ctl_ms = []
+        for goal in pts[1:]:
+            nav.set_waypoint(goal)
+            t0, p0, c0 = sim.t, sim.path_length, sim.collisions
+            while sim.t - t0 < limit:
+                origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height])
+                occ.update(obs.lidar, origin, obs.pose.z, body.radius)
+                tc = time.perf_counter()
+                cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+                ctl_ms.append((time.perf_counter() - tc) * 1000)
+                if nav.status != "moving":
+                    break
+                obs = sim.step(cmd)
+            out.append({"world": seed, "embodiment": name, "reached": nav.status == "reached",
+                        "status": nav.status, "collisions": sim.collisions - c0,
+                        "time": sim.t - t0, "distance": sim.path_length - p0,
+                        "ctl_ms": float(np.mean(ctl_ms)) if ctl_ms else 0.0})
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--worlds", type=int, default=50)
+    ap.add_argument("--waypoints", type=int, default=10)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--limit", type=float, default=120.0, help="seconds per waypoint")
+    ap.add_argument("--seed", type=int, default=700)
+    args = ap.parse_args()
+    jobs = [(args.seed + k, args.waypoints, args.limit) for k in range(args.worlds)]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        results = [r for rs in pool.map(run_world, jobs) for r in rs]
+    print(f"{args.worlds} apartments x {args.waypoints} waypoints "
+          f"({time.perf_counter() - t0:.0f} s wall)")
+    for name in EMBODIMENTS:
+        rs = [r for r in results if r["embodiment"] == name]
+        reached = [r for r in rs if r["reached"]]
+        speed = sum(r["distance"] for r in reached) / max(sum(r["time"] for r in reached), 1e-9)
+        fails = {}
+        for r in rs:
+            if not r["reached"]:
+                fails[r["status"]] = fails.get(r["status"], 0) + 1
+        print(f"{name:9s}: reached {len(reached)}/{len(rs)} = {len(reached) / len(rs):.3f}, "
+              f"collisions {sum(r['collisions'] for r in rs)}, mean speed {speed:.2f} m/s, "
+              f"control step {np.mean([r['ctl_ms'] for r in rs]):.2f} ms, failures {fails}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,213 @@
+"""``BaseAutonomy``: reach the waypoint the mid level hands down, safely.
+
+Each step: replan the global path on the robot's map when it is stale or blocked, take a carrot
+point on it, let the local planner pick a free primitive toward the carrot, follow it through
+the embodiment's motion module. When there is no progress for a while or bumps repeat, back
+off and replan; after repeated recoveries report ``stuck``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysnav.control.global_planner import PlannerConfig, plan_path
+from sysnav.control.local_planner import LocalPlanner, LocalPlannerConfig
+from sysnav.control.motion import lookahead_point, motion_module, speed_scale
+from sysnav.embodiments import Embodiment
+from sysnav.perception.mapping import OccupancyMap
+from sysnav.types import Command, Pose
+
+
+@dataclass(frozen=True)
+class AutonomyConfig:
+    goal_tolerance: float = 0.3
+    replan_period: float = 1.0
+    carrot_distance: float = 1.8
+    lookahead: float = 0.5
+    local_window: float = 3.5
+    progress_window: float = 6.0
+    progress_min: float = 0.3
+    max_recoveries: int = 4
+    backoff_time: float = 1.0
+    plan_attempts: int = 5
+
+
+class BaseAutonomy:
+    def __init__(self, body: Embodiment, config: AutonomyConfig = AutonomyConfig(),
+                 planner: PlannerConfig = PlannerConfig(),
+                 local: LocalPlannerConfig = LocalPlannerConfig()) -> None:
+        self.body = body
+        self.config = config
+        self.planner_config = planner
+        self.local = LocalPlanner(body, local)
+        self.motion = motion_module(body)
+        self.waypoint: np.ndarray | None = None
+        self.status = "idle"
+        self.path: np.ndarray | None = None
+        self._planned_at = -1e9
+        self._progress: list[tuple[float, float]] = []
+        self._recoveries = 0
+        self._backoff_until = -1.0
+        self._bumps = 0
+        self.local_plan = None
+        self._scan_points: np.ndarray | None = None
+        self._failed_plans = 0
+
+    def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None) -> None:
+        if xy is None:
+            self.waypoint, self.status = None, "idle"
+            return
+        xy = np.asarray(xy, dtype=float)
+        if self.waypoint is not None and np.linalg.norm(xy - self.waypoint) < 0.05 and \
+                self.status == "moving":
+            return
+        self.waypoint = xy
+        self.status = "moving"
+        self.path = None
+        self._planned_at = -1e9
+        self._progress = []
+        self._recoveries = 0
+        self._failed_plans = 0
+
+    def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
+        """Obstacle points near the robot: the latest scans' points in the obstacle band, and
+        map cells that are occupied or hold a step this body cannot climb."""
+        sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
+        if self._scan_points is not None and len(self._scan_points):
+            cells = occ.step[sl] > self.body.step_height
+            r, c = np.nonzero(cells)
+            pts = self._scan_points
+            rel_z = pts[:, 2] - pose.z
+            band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
+            near = np.abs(pts[:, :2] - [pose.x, pose.y]).max(axis=1) <= self.config.local_window
+            return np.vstack([pts[band & near, :2], sub.to_world(r, c)])
+        r, c = np.nonzero(occ.blocked(self.body)[sl])
+        return sub.to_world(r, c)
+
+    def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
+        self._planned_at = t
+        blocked = occ.blocked(self.body)
+        self.path = plan_path(occ.grid, blocked, occ.free(), np.array([pose.x, pose.y]),
+                              self.waypoint, self.body.radius, self.planner_config)
+
+    def _carrot(self, pose: Pose) -> np.ndarray:
+        if self.path is None or len(self.path) < 2:
+            return self.waypoint
+        here = np.array([pose.x, pose.y])
+        d = np.linalg.norm(self.path - here, axis=1)
+        k0 = int(np.argmin(d))
+        ahead = self.path[k0:]
+        far = np.linalg.norm(ahead - here, axis=1) >= self.config.carrot_distance
+        return ahead[int(np.argmax(far))] if far.any() else ahead[-1]
+
+    def _guide(self, pose: Pose) -> np.ndarray | None:
+        """The global path from the point nearest the robot onward."""
+        if self.path is None or len(self.path) < 2:
+            return None
+        here = np.array([pose.x, pose.y])
+        k0 = int(np.argmin(np.linalg.norm(self.path - here, axis=1)))
+        return np.vstack([here, self.path[k0 + 1:]]) if k0 + 1 < len(self.path) else None
+
+    def _remaining(self, pose: Pose) -> float:
+        """Distance still to go: along the global path when there is one (a path that leads
+        away from the waypoint first, through a door, is progress all the same)."""
+        here = np.array([pose.x, pose.y])
+        if self.path is None or len(self.path) < 2:
+            return float(np.linalg.norm(self.waypoint - here))
+        k0 = int(np.argmin(np.linalg.norm(self.path - here, axis=1)))
+        rest = self.path[k0:]
+        return float(np.linalg.norm(rest[0] - here) +
+                     np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
+
+    def _stuck_check(self, pose: Pose, t: float) -> bool:
+        d = self._remaining(pose)
+        self._progress.append((t, d))
+        while self._progress and self._progress[0][0] < t - self.config.progress_window:
+            self._progress.pop(0)
+        span = self._progress[-1][0] - self._progress[0][0]
+        best = min(p[1] for p in self._progress)
+        return span >= self.config.progress_window * 0.95 and \
+            self._progress[0][1] - best < self.config.progress_min
+
+    def step(self, pose: Pose, occ: OccupancyMap, t: float, bumped: bool = False,
+             scan: np.ndarray | None = None) -> Command:
+        """One control step toward the waypoint (a zero command when idle, reached or stuck).
+
+        ``scan`` (the latest registered LiDAR points) makes the local check as precise as the
+        sensor; without it the map's occupied cells are used."""
+        self._scan_points = scan
+        if self.waypoint is None or self.status in ("idle", "reached", "stuck"):
+            return Command()
+        here = np.array([pose.x, pose.y])
+        if np.linalg.norm(self.waypoint - here) <= self.config.goal_tolerance:
+            self.status = "reached"
+            return Command()
+        self._bumps = self._bumps + 1 if bumped else max(0, self._bumps - 1)
+        if t < self._backoff_until:
+            return self._backoff(pose, occ)
+        if self._bumps >= 3 or self._stuck_check(pose, t):
+            return self._recover(pose, occ, t)
+        if self.path is None or t - self._planned_at >= self.config.replan_period:
+            self._replan(occ, pose, t)
+            if self.path is None:
+                self._failed_plans += 1
+                if self._failed_plans >= self.config.plan_attempts:
+                    self.status = "unreachable"
+                    return Command()
+                return self._turn(math.pi / 2)
+            self._failed_plans = 0
+        obstacles = self._obstacles(occ, pose)
+        carrot = self._carrot(pose)
+        bearing = math.remainder(math.atan2(carrot[1] - pose.y, carrot[0] - pose.x) - pose.yaw,
+                                 2 * math.pi)
+        if not self.body.holonomic and abs(bearing) > math.pi / 2:
+            return self._turn(bearing)
+        plan = self.local.plan(obstacles, here, pose.yaw, carrot, self._guide(pose))
+        self.local_plan = plan
+        if plan is None:
+            self._replan(occ, pose, t)
+            if not self.body.holonomic:
+                return self._turn(bearing if abs(bearing) > 0.2 else math.pi / 2)
+            return self._backoff(pose, occ)
+        final = float(np.linalg.norm(self.waypoint - here)) < 1.0
+        target = lookahead_point(plan.path, self.config.lookahead)
+        return self.motion.command(target, speed_scale(plan.clearance, self.body.radius), final)
+
+    def _turn(self, bearing: float) -> Command:
+        """Turn in place toward a bearing (robots that cannot move sideways)."""
+        if self.body.discrete:
+            return self.motion.command(np.array([math.cos(bearing), math.sin(bearing)]), 1.0,
+                                       False)
+        return Command(wz=float(np.clip(1.5 * bearing, -self.body.max_wz, self.body.max_wz)))
+
+    def _recover(self, pose: Pose, occ: OccupancyMap, t: float) -> Command:
+        self._recoveries += 1
+        self._bumps = 0
+        self._progress = []
+        if self._recoveries > self.config.max_recoveries:
+            self.status = "stuck"
+            return Command()
+        self._backoff_until = t + self.config.backoff_time
+        self.path = None
+        return self._backoff(pose, occ)
+
+    def _backoff(self, pose: Pose, occ: OccupancyMap) -> Command:
+        """Move away from the nearest obstacle, slowly."""
+        obstacles = self._obstacles(occ, pose)
+        here = np.array([pose.x, pose.y])
+        if len(obstacles) == 0:
+            return Command()
+        rel = obstacles - here
+        nearest = rel[int(np.argmin(np.linalg.norm(rel, axis=1)))]
+        away = -nearest / max(np.linalg.norm(nearest), 1e-6)
+        c, s = math.cos(-pose.yaw), math.sin(-pose.yaw)
+        body = np.array([c * away[0] - s * away[1], s * away[0] + c * away[1]])
+        if self.body.discrete:
+            return Command()
+        v = 0.25
+        vy = float(np.clip(v * body[1], -self.body.max_vy, self.body.max_vy))
+        vx = float(np.clip(v * body[0], -self.body.max_vx_back, self.body.max_vx))
+        return Command(vx=vx, vy=vy)

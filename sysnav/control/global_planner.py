@@ -1,0 +1,93 @@
+"""Global paths on the robot's own map: a minimum-cost route over the inflated grid.
+
+Uses scikit-image's ``MCP_Geometric`` (Dijkstra on a grid, in C, stopping at the goal).
+Blocked cells inflated by the robot radius are impassable; unknown cells are passable at a
+higher cost (optimistic exploration); cells near obstacles cost more, so paths keep to the
+middle of corridors and doorways.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from skimage.graph import MCP_Geometric
+
+from sysnav.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    unknown_cost: float = 3.0
+    clearance_weight: float = 2.0
+    clearance_soft: float = 0.6
+    margin: float = 0.05
+    window_margin: float = 8.0
+
+
+def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, radius: float,
+              cfg: PlannerConfig = PlannerConfig()) -> tuple[np.ndarray, np.ndarray]:
+    """Per-cell traversal cost (inf where the robot does not fit) and the clearance field."""
+    clearance = ndimage.distance_transform_edt(~blocked) * resolution
+    cost = np.where(known_free, 1.0, cfg.unknown_cost)
+    soft = np.clip((cfg.clearance_soft - (clearance - radius)) / cfg.clearance_soft, 0.0, 1.0)
+    cost = cost + cfg.clearance_weight * soft
+    cost[clearance <= radius + cfg.margin] = np.inf
+    return cost, clearance
+
+
+def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np.ndarray,
+              goal: np.ndarray, radius: float, cfg: PlannerConfig = PlannerConfig()
+              ) -> np.ndarray | None:
+    """World-frame waypoints (N x 2) from ``start`` to ``goal``, or None if there is no route.
+
+    Planning runs in a window around the two points; a start inside the inflated zone (the
+    robot brushed an obstacle) is allowed to leave it.
+    """
+    pts = np.vstack([start, goal])
+    lo = pts.min(0) - cfg.window_margin
+    hi = pts.max(0) + cfg.window_margin
+    (r0, c0), (r1, c1) = [np.asarray(grid.to_index(p)) for p in (lo, hi)]
+    r0, c0 = max(int(r0), 0), max(int(c0), 0)
+    r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
+    sub = (slice(r0, r1), slice(c0, c1))
+    cost, _ = cost_grid(blocked[sub], known_free[sub], grid.resolution, radius, cfg)
+    sr, sc = grid.to_index(start)
+    gr, gc = grid.to_index(goal)
+    s = (int(sr) - r0, int(sc) - c0)
+    g = (int(gr) - r0, int(gc) - c0)
+    shape = cost.shape
+    if not (0 <= s[0] < shape[0] and 0 <= s[1] < shape[1] and 0 <= g[0] < shape[0]
+            and 0 <= g[1] < shape[1]):
+        return None
+    g = _nearest_passable(cost, g, int(round(0.5 / grid.resolution)))
+    if g is None:
+        return None
+    escape = int(np.ceil((radius + cfg.margin) / grid.resolution)) + 1
+    r_lo, c_lo = max(s[0] - escape, 0), max(s[1] - escape, 0)
+    patch = cost[r_lo:s[0] + escape + 1, c_lo:s[1] + escape + 1]
+    patch[~np.isfinite(patch)] = 50.0
+    mcp = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0))
+    cum, _ = mcp.find_costs([s], [g])
+    if not np.isfinite(cum[g]):
+        return None
+    cells = np.asarray(mcp.traceback(g))
+    xy = grid.to_world(cells[:, 0] + r0, cells[:, 1] + c0)
+    xy[0] = start
+    return xy
+
+
+def _nearest_passable(cost: np.ndarray, cell: tuple[int, int], reach: int
+                      ) -> tuple[int, int] | None:
+    """``cell`` if the robot fits there, else the nearest cell within ``reach`` where it does
+    (a waypoint on the edge of the inflated zone is moved, not refused)."""
+    if np.isfinite(cost[cell]):
+        return cell
+    r0, c0 = max(cell[0] - reach, 0), max(cell[1] - reach, 0)
+    win = np.isfinite(cost[r0:cell[0] + reach + 1, c0:cell[1] + reach + 1])
+    if not win.any():
+        return None
+    rr, cc = np.nonzero(win)
+    k = int(np.argmin((rr + r0 - cell[0]) ** 2 + (cc + c0 - cell[1]) ** 2))
+    return int(rr[k] + r0), int(cc[k] + c0)

@@ -1,0 +1,167 @@
+"""The local planner: precomputed path primitives checked against the local obstacle map.
+
+As in the CMU local planner, a fixed set of short paths (headings x curvatures, in the robot
+frame) is computed once, together with a table of which grid cells each path's swept footprint
+covers and at what distance along the path. At run time the occupied cells around the robot
+are rotated into the robot frame and one sparse product gives, for every path, how far it runs
+free. The planner takes the free path that best approaches the carrot point, preferring
+straighter paths and clearance, and reports none when every path is blocked.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.spatial import cKDTree
+
+from sysnav.embodiments import Embodiment
+
+
+@dataclass(frozen=True)
+class LocalPlannerConfig:
+    length: float = 2.5
+    step: float = 0.1
+    headings: int = 72
+    curvatures: tuple[float, ...] = (-0.8, -0.4, 0.0, 0.4, 0.8)
+    cell: float = 0.05
+    margin: float = 0.06
+    forward_cone: float = math.radians(75)
+
+
+@dataclass
+class LocalPlan:
+    path: np.ndarray
+    free_length: float
+    clearance: float
+    index: int
+
+
+class LocalPlanner:
+    def __init__(self, body: Embodiment, cfg: LocalPlannerConfig = LocalPlannerConfig()) -> None:
+        self.body = body
+        self.cfg = cfg
+        n = int(round(cfg.length / cfg.step))
+        s = np.arange(1, n + 1) * cfg.step
+        paths, curv = [], []
+        omni = body.holonomic
+        for k in range(cfg.headings):
+            h = -math.pi + 2 * math.pi * k / cfg.headings
+            if not omni and abs(h) > cfg.forward_cone:
+                continue
+            for kappa in cfg.curvatures:
+                if abs(kappa) < 1e-9:
+                    x, y = s * math.cos(h), s * math.sin(h)
+                else:
+                    th = h + kappa * s
+                    x = (np.sin(th) - math.sin(h)) / kappa
+                    y = (math.cos(h) - np.cos(th)) / kappa
+                paths.append(np.stack([x, y], axis=1))
+                curv.append(abs(kappa))
+        self.paths = np.asarray(paths)
+        self.curvature = np.asarray(curv)
+        self.s = s
+        self.half = cfg.length + body.radius + cfg.margin + cfg.cell
+        self.side = int(math.ceil(2 * self.half / cfg.cell))
+        reach = body.radius + cfg.margin
+        rows, cols, data = [], [], []
+        r = int(math.ceil(reach / cfg.cell))
+        off = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
+        for p, path in enumerate(self.paths):
+            first: dict[int, int] = {}
+            ci = np.floor((path + self.half) / cfg.cell).astype(int)
+            for k, (a, b) in enumerate(ci):
+                cand = off + (a, b)
+                centres = (cand + 0.5) * cfg.cell - self.half
+                near = np.linalg.norm(centres - path[k], axis=1) <= reach
+                for ca, cb in cand[near]:
+                    if 0 <= ca < self.side and 0 <= cb < self.side:
+                        first.setdefault(int(cb) * self.side + int(ca), k)
+            for cell, k in first.items():
+                rows.append(p)
+                cols.append(cell)
+                data.append(n - k)
+        self.table = sparse.csr_matrix((np.asarray(data, dtype=np.float32), (rows, cols)),
+                                       shape=(len(self.paths), self.side * self.side))
+        self.n = n
+
+    def free_lengths(self, points: np.ndarray, pose_xy: np.ndarray, yaw: float) -> np.ndarray:
+        """How many path points of each primitive are collision-free from the start, for
+        obstacle points (N x 2) in the world frame."""
+        c, s = math.cos(-yaw), math.sin(-yaw)
+        rel = (points - pose_xy) @ np.array([[c, -s], [s, c]]).T if len(points) else points
+        return self.free_lengths_local(rel)
+
+    def path_free_length(self, path: np.ndarray, tree: cKDTree | None) -> int:
+        """How many points of a robot-frame path keep the robot clear of the obstacles."""
+        if tree is None or len(path) == 0:
+            return len(path)
+        d, _ = tree.query(path, distance_upper_bound=self.body.radius + self.cfg.margin)
+        hit = np.isfinite(d)
+        return int(np.argmax(hit)) if hit.any() else len(path)
+
+    def plan(self, points: np.ndarray, pose_xy: np.ndarray, yaw: float, carrot: np.ndarray,
+             guide: np.ndarray | None = None) -> LocalPlan | None:
+        """The best free path toward ``carrot`` (world frame), or None if all are blocked.
+
+        ``guide`` is the global path ahead (world frame); when its first stretch is free it is
+        taken as it is (it threads doorways through their middle better than any primitive),
+        otherwise the best primitive is.
+        """
+        c, s = math.cos(-yaw), math.sin(-yaw)
+        rot = np.array([[c, -s], [s, c]])
+        rel_pts = (points - pose_xy) @ rot.T if len(points) else np.zeros((0, 2))
+        near = rel_pts[(np.abs(rel_pts[:, 0]) < self.half) & (np.abs(rel_pts[:, 1]) < self.half)]
+        tree = cKDTree(near) if len(near) else None
+        goal = rot @ (carrot - pose_xy)
+        dist_goal = float(np.linalg.norm(goal))
+        need = int(min(self.n, max(3, math.ceil(min(dist_goal, 1.2) / self.cfg.step))))
+        if guide is not None and len(guide) >= 2:
+            g = (guide - pose_xy) @ rot.T
+            seg = np.linalg.norm(np.diff(g, axis=0), axis=1)
+            arc = np.concatenate([[0.0], np.cumsum(seg)])
+            keep = arc <= self.cfg.length
+            if keep.sum() >= 2:
+                samples = np.arange(self.cfg.step, min(arc[keep][-1], self.cfg.length) + 1e-9,
+                                    self.cfg.step)
+                if len(samples):
+                    gp = np.stack([np.interp(samples, arc, g[:, 0]),
+                                   np.interp(samples, arc, g[:, 1])], axis=1)
+                    free = self.path_free_length(gp, tree)
+                    if free >= min(len(gp), need):
+                        return LocalPlan(gp[:free], free * self.cfg.step,
+                                         self._clearance(gp[:free], tree), -1)
+        free = self.free_lengths_local(near)
+        ok = free >= need
+        if not ok.any():
+            return None
+        d = np.linalg.norm(self.paths - goal, axis=2)
+        k = np.arange(self.n)[None, :]
+        d = np.where(k < free[:, None], d, np.inf)
+        score = d.min(axis=1) + 0.15 * self.curvature + 0.3 * (1 - free / self.n)
+        score[~ok] = np.inf
+        i = int(np.argmin(score))
+        stop = int(np.argmin(d[i])) + 1
+        path = self.paths[i, :max(stop, 1)]
+        return LocalPlan(path, free[i] * self.cfg.step, self._clearance(path, tree), i)
+
+    def _clearance(self, path: np.ndarray, tree: cKDTree | None) -> float:
+        if tree is None or len(path) == 0:
+            return 3.0
+        d, _ = tree.query(path)
+        return float(np.min(d))
+
+    def free_lengths_local(self, rel_points: np.ndarray) -> np.ndarray:
+        """``free_lengths`` for points already in the robot frame."""
+        if len(rel_points) == 0:
+            return np.full(len(self.paths), self.n)
+        ix = np.floor((rel_points[:, 0] + self.half) / self.cfg.cell).astype(int)
+        iy = np.floor((rel_points[:, 1] + self.half) / self.cfg.cell).astype(int)
+        ok = (ix >= 0) & (ix < self.side) & (iy >= 0) & (iy < self.side)
+        idx = np.unique(iy[ok] * self.side + ix[ok])
+        hits = self.table[:, idx]
+        worst = np.asarray(hits.max(axis=1).todense()).ravel() if len(idx) else \
+            np.zeros(len(self.paths))
+        return np.where(worst > 0, self.n - worst, self.n).astype(int)

@@ -1,0 +1,70 @@
+"""Path following and one motion module per embodiment.
+
+The follower picks a look-ahead point on the chosen local path; the motion module turns it into
+a command within the embodiment's limits: holonomic bases (wheeled mecanum, quadruped) move
+straight toward it while turning to face it; the humanoid turns in place first and keeps its
+lateral velocity within its small limit; the Habitat adapter turns the same intent into
+discrete actions. Speed falls near obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sysnav.embodiments import Embodiment
+from sysnav.types import Command, DiscreteAction
+
+
+def lookahead_point(path: np.ndarray, distance: float) -> np.ndarray:
+    """The first point of a robot-frame path at least ``distance`` from the robot."""
+    d = np.linalg.norm(path, axis=1)
+    k = int(np.argmax(d >= distance)) if (d >= distance).any() else len(path) - 1
+    return path[k]
+
+
+def speed_scale(clearance: float, radius: float) -> float:
+    """1 with half a metre to spare, down to 0.25 when brushing past."""
+    return float(np.clip((clearance - radius) / 0.5, 0.25, 1.0))
+
+
+class MotionModule:
+    def __init__(self, body: Embodiment) -> None:
+        self.body = body
+
+    def command(self, target: np.ndarray, scale: float, final: bool) -> Command:
+        """Velocity toward a robot-frame ``target``; ``final`` slows for arrival."""
+        b = self.body
+        dist = float(np.linalg.norm(target))
+        angle = math.atan2(target[1], target[0])
+        v = min(b.max_vx * scale, (0.8 * dist + 0.05) if final else b.max_vx * scale)
+        wz = float(np.clip(1.5 * angle, -b.max_wz, b.max_wz))
+        if b.holonomic:
+            direction = target / max(dist, 1e-6)
+            vx, vy = v * direction[0], v * direction[1]
+            if vx < 0:
+                vx = max(vx, -b.max_vx_back)
+            return Command(vx=float(vx), vy=float(np.clip(vy, -b.max_vy, b.max_vy)), wz=wz)
+        if abs(angle) > 0.5:
+            return Command(vx=0.0, vy=0.0, wz=wz)
+        vx = v * math.cos(angle)
+        vy = float(np.clip(v * math.sin(angle), -b.max_vy, b.max_vy))
+        return Command(vx=float(vx), vy=vy, wz=wz)
+
+
+class DiscreteAdapter:
+    """Habitat's actions for a robot-frame target: turn toward it, then step forward."""
+
+    def __init__(self, body: Embodiment) -> None:
+        self.body = body
+
+    def command(self, target: np.ndarray, scale: float, final: bool) -> Command:
+        angle = math.atan2(target[1], target[0])
+        if abs(angle) > self.body.turn_step / 2:
+            return Command(action=DiscreteAction.LEFT if angle > 0 else DiscreteAction.RIGHT)
+        return Command(action=DiscreteAction.FORWARD)
+
+
+def motion_module(body: Embodiment) -> MotionModule | DiscreteAdapter:
+    return DiscreteAdapter(body) if body.discrete else MotionModule(body)

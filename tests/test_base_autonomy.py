@@ -1,0 +1,133 @@
+"""Base autonomy in closed loop with the simulator, on the robot's own LiDAR map."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from sysnav.control.base_autonomy import BaseAutonomy
+from sysnav.embodiments import get_embodiment
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.sim.simulator import SimConfig, Simulator
+from sysnav.sim.world import Room, Wall, World, WorldObject
+from sysnav.types import Command, Pose
+
+
+def corridor(length: float = 12.0, width: float = 2.4, objects=None) -> World:
+    pts = [(0.0, 0.0), (length, 0.0), (length, width), (0.0, width)]
+    walls = [Wall(pts[i], pts[(i + 1) % 4], 0.12, 2.6) for i in range(4)]
+    return World("corridor", [Room("room_0", "corridor", pts)], walls, [], objects or [], 2.6)
+
+
+def drive(sim: Simulator, nav: BaseAutonomy, occ: OccupancyMap, goal, limit: float = 90.0,
+          on_step=None):
+    body = sim.body
+    obs = sim._observe(False)
+    nav.set_waypoint(goal)
+    commands = []
+    while sim.t < limit:
+        origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height])
+        occ.update(obs.lidar, origin, obs.pose.z, body.radius)
+        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+        if nav.status != "moving":
+            break
+        commands.append(cmd)
+        obs = sim.step(cmd)
+        if on_step is not None:
+            on_step(sim)
+    return commands
+
+
+def test_a_box_dropped_in_the_corridor_is_driven_around_without_contact():
+    world = corridor()
+    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
+    body = sim.body
+    occ = OccupancyMap(MapConfig.for_body(body))
+    nav = BaseAutonomy(body)
+    sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
+    box = WorldObject("obj_0", "box", (6.0, 0.9, 0.35), (0.6, 0.5, 0.7), 0.0, "brown", {},
+                      "room_0")
+    state = {"dropped": False}
+
+    def drop(s: Simulator) -> None:
+        if not state["dropped"] and s.true_pose.x > 2.5:
+            world.objects.append(box)
+            from sysnav.sim.simulator import WorldScene
+            scene = WorldScene(world)
+            pose = s.true_pose
+            s.scene = scene
+            s.kin.collision = scene.collision(body)
+            s.lidar.caster = scene.caster
+            s.kin.state.pose = pose
+            state["dropped"] = True
+
+    drive(sim, nav, occ, np.array([11.0, 1.2]), on_step=drop)
+    assert state["dropped"]
+    assert nav.status == "reached"
+    assert sim.collisions == 0
+    foot = box.footprint()
+    traj = np.array(sim.trajectory)
+    gaps = [foot.distance(shapely.Point(x, y)) for _, x, y, _ in traj]
+    assert min(gaps) >= body.radius
+    assert np.abs(traj[:, 2] - 1.2).max() > 0.3
+
+
+def test_a_step_is_crossed_by_the_quadruped_and_avoided_by_the_wheeled_robot():
+    step = WorldObject("obj_0", "step", (6.0, 2.0, 0.06), (1.2, 4.0, 0.12), 0.0, "gray", {},
+                       "room_0")
+    world = corridor(12.0, 4.0, [step])
+    wheeled, quadruped = get_embodiment("wheeled"), get_embodiment("quadruped")
+    assert wheeled.step_height < 0.12 < quadruped.step_height
+    results = {}
+    for body in (wheeled, quadruped):
+        sim = Simulator(world, body, SimConfig(panorama=None))
+        occ = OccupancyMap(MapConfig.for_body(body))
+        nav = BaseAutonomy(body)
+        sim.reset(Pose(1.5, 2.0, 0.0, 0.0))
+        drive(sim, nav, occ, np.array([10.5, 2.0]), limit=60.0)
+        traj = np.array(sim.trajectory)
+        results[body.name] = (nav.status, traj, sim.collisions)
+    status, traj, collisions = results["quadruped"]
+    assert status == "reached" and collisions == 0
+    assert traj[:, 1].max() > 9.0
+    status, traj, collisions = results["wheeled"]
+    on_step = (np.abs(traj[:, 1] - 6.0) < 0.6) & (np.abs(traj[:, 2] - 2.0) < 2.0)
+    assert not on_step.any() and collisions == 0
+    assert status in ("unreachable", "stuck")
+
+
+def test_humanoid_lateral_velocity_stays_within_its_limit():
+    world = corridor(10.0, 6.0)
+    sim = Simulator(world, "humanoid", SimConfig(panorama=None))
+    body = sim.body
+    occ = OccupancyMap(MapConfig.for_body(body))
+    nav = BaseAutonomy(body)
+    sim.reset(Pose(1.5, 1.5, 0.0, 0.0))
+    cmds = drive(sim, nav, occ, np.array([8.0, 4.5]), limit=60.0)
+    assert nav.status == "reached" and sim.collisions == 0
+    assert cmds and max(abs(c.vy) for c in cmds) <= body.max_vy + 1e-9
+    assert max(abs(c.vx) for c in cmds) > 0.3
+
+
+def test_habitat_profile_reaches_a_waypoint_with_discrete_actions():
+    world = corridor(8.0, 3.0)
+    sim = Simulator(world, "habitat")
+    body = sim.body
+    occ = OccupancyMap(MapConfig.for_body(body))
+    nav = BaseAutonomy(body)
+    sim.reset(Pose(1.0, 1.5, 0.0, 1.5))
+    cmds = drive(sim, nav, occ, np.array([6.5, 1.5]), limit=200.0)
+    assert nav.status == "reached"
+    assert all(c.action is not None for c in cmds)
+    assert sim.collisions == 0
+
+
+def test_unknown_goal_behind_walls_is_reported_not_driven_into():
+    world = corridor(6.0, 2.4)
+    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(sim.body))
+    nav = BaseAutonomy(sim.body)
+    sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
+    drive(sim, nav, occ, np.array([3.0, 5.0]), limit=60.0)
+    assert nav.status in ("unreachable", "stuck") and sim.collisions == 0
+    assert nav.step(sim.true_pose, occ, sim.t) == Command()
