@@ -6,7 +6,8 @@ returns, from the low part of beams (where a beam runs below ``band_low`` it wou
 obstacle there) and from the robot's own footprint. A beam passing high over a cell says
 nothing about a coffee table beneath it, so the high part of a beam carves nothing; the rest
 stays unknown. Points below the band feed the terrain layer: ground height
-and the height of low steps per cell, from which each embodiment reads what it can cross.
+and the height of low steps per cell, from which each embodiment reads what it can cross; the
+highest point seen per cell (``top``) tells walls from furniture for room segmentation.
 The grid grows in whole chunks when the robot sees past its edge, so one map serves an
 apartment or a 2,000 m2 building.
 """
@@ -49,6 +50,7 @@ class OccupancyMap:
         self.logodds = np.zeros((0, 0), dtype=np.float32)
         self.ground = np.zeros((0, 0), dtype=np.float32)
         self.step = np.zeros((0, 0), dtype=np.float32)
+        self.top = np.zeros((0, 0), dtype=np.float32)
         self.rng = np.random.default_rng(seed)
         self.version = 0
 
@@ -57,12 +59,13 @@ class OccupancyMap:
         lo = np.zeros(grid.shape, dtype=np.float32)
         gr = np.full(grid.shape, np.nan, dtype=np.float32)
         st = np.zeros(grid.shape, dtype=np.float32)
+        tp = np.zeros(grid.shape, dtype=np.float32)
         if old is not None:
             r0 = int(round((old.origin_y - grid.origin_y) / grid.resolution))
             c0 = int(round((old.origin_x - grid.origin_x) / grid.resolution))
             sl = (slice(r0, r0 + old.rows), slice(c0, c0 + old.cols))
-            lo[sl], gr[sl], st[sl] = self.logodds, self.ground, self.step
-        self.logodds, self.ground, self.step = lo, gr, st
+            lo[sl], gr[sl], st[sl], tp[sl] = self.logodds, self.ground, self.step, self.top
+        self.logodds, self.ground, self.step, self.top = lo, gr, st, tp
 
     def _ensure(self, xy_min: np.ndarray, xy_max: np.ndarray) -> None:
         c = self.config
@@ -143,6 +146,10 @@ class OccupancyMap:
             z = pts[floor, 2]
             cur = self.ground[fr, fc]
             self.ground[fr, fc] = np.where(np.isnan(cur), z, np.minimum(cur, z))
+        high = rel_z > c.band_low
+        if high.any():
+            tr, tc = g.to_index(pts[high, :2])
+            np.maximum.at(self.top, (tr, tc), rel_z[high])
         if low.any():
             lr, lc = g.to_index(pts[low, :2])
             np.maximum.at(self.step, (lr, lc), rel_z[low])

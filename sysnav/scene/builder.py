@@ -1,0 +1,256 @@
+"""Filling the scene graph online: rooms from the map, viewpoints by novel coverage, objects
+from the fused instances, and the edges between them.
+
+Viewpoints (paper Sec. IV-A): the coverage region of a pose is the set of map cells within
+``d_cover`` in line of sight (a 2D ray sweep over the occupancy grid); a new viewpoint node is
+added when the pose's coverage adds more than ``epsilon`` square metres to the union of all
+viewpoints' coverage. Panoramas are stored only at viewpoints, downscaled and JPEG-compressed.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysnav.grid import GridSpec
+from sysnav.perception.instances import ObjectInstance
+from sysnav.perception.mapping import OccupancyMap
+from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph, ViewpointNode
+from sysnav.scene.rooms import RoomConfig, mask_polygon, match_labels, segment_rooms
+from sysnav.types import Panorama, Pose
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    d_cover: float = 3.0
+    epsilon: float = 1.0
+    novel_ratio: float = 0.5
+    rays: int = 360
+    image_width: int = 512
+    segment_resolution: float = 0.1
+    rooms: RoomConfig = RoomConfig()
+
+
+def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, rays: int
+                  ) -> np.ndarray:
+    """Flat indices of the map cells within ``d_cover`` in line of sight of ``xy``."""
+    g = occ.grid
+    step = g.resolution * 0.7
+    ts = np.arange(0.0, d_cover, step)
+    ang = np.linspace(-math.pi, math.pi, rays, endpoint=False)
+    x = xy[0] + np.cos(ang)[:, None] * ts[None, :]
+    y = xy[1] + np.sin(ang)[:, None] * ts[None, :]
+    r, c = g.to_index(np.stack([x, y], axis=-1))
+    inside = g.contains(r, c)
+    r, c = np.clip(r, 0, g.rows - 1), np.clip(c, 0, g.cols - 1)
+    occupied = occ.occupied()[r, c] | ~inside
+    blocked_before = np.maximum.accumulate(occupied, axis=1)
+    first = np.roll(blocked_before, 1, axis=1)
+    first[:, 0] = False
+    seen = ~first & inside
+    return np.unique(r[seen] * g.cols + c[seen])
+
+
+def _realign(mask_idx: np.ndarray, old: GridSpec, new: GridSpec) -> np.ndarray:
+    """Flat cell indices from one grid to a grown one (same resolution)."""
+    r, c = np.divmod(mask_idx, old.cols)
+    dr = int(round((old.origin_y - new.origin_y) / new.resolution))
+    dc = int(round((old.origin_x - new.origin_x) / new.resolution))
+    return (r + dr) * new.cols + (c + dc)
+
+
+def _block_any(mask: np.ndarray, f: int) -> np.ndarray:
+    rows, cols = mask.shape[0] // f * f, mask.shape[1] // f * f
+    return mask[:rows, :cols].reshape(rows // f, f, cols // f, f).any(axis=(1, 3))
+
+
+def _coarsen(occ: OccupancyMap, resolution: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, GridSpec]:
+    """The map at the segmentation resolution: a coarse cell is occupied if any fine cell is,
+    free if any is free and none occupied; ``top`` is the block maximum."""
+    g = occ.grid
+    f = max(1, int(round(resolution / g.resolution)))
+    occupied = _block_any(occ.occupied(), f)
+    free = _block_any(occ.free(), f) & ~occupied
+    rows, cols = g.rows // f * f, g.cols // f * f
+    top = occ.top[:rows, :cols].reshape(rows // f, f, cols // f, f).max(axis=(1, 3))
+    coarse = GridSpec(g.origin_x, g.origin_y, g.resolution * f, rows // f, cols // f)
+    return free, occupied, top, coarse
+
+
+def encode_panorama(rgb: np.ndarray, width: int) -> bytes:
+    from PIL import Image
+
+    img = Image.fromarray(np.ascontiguousarray(rgb))
+    img = img.resize((width, width // 2))
+    buf = io.BytesIO()
+    img.save(buf, format="JPEG", quality=80)
+    return buf.getvalue()
+
+
+def decode_image(data: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+
+
+class SceneGraphBuilder:
+    def __init__(self, config: SceneConfig = SceneConfig()) -> None:
+        self.config = config
+        self.graph = SceneGraph()
+        self.grid: GridSpec | None = None
+        self.covered = np.zeros(0, dtype=np.int64)
+        self._next_room = 0
+        self._next_vp = 0
+        self.new_rooms: list[str] = []
+
+    def _sync_grid(self, occ: OccupancyMap) -> None:
+        if self.grid is not None and occ.grid != self.grid:
+            self.covered = _realign(self.covered, self.grid, occ.grid)
+            for v in self.graph.viewpoints.values():
+                v.coverage = _realign(v.coverage, self.grid, occ.grid)
+            for room in self.graph.rooms.values():
+                room.mask = _realign(room.mask, self.grid, occ.grid)
+        self.grid = occ.grid
+
+    def update_rooms(self, occ: OccupancyMap, t: float) -> list[str]:
+        """Re-segment the map into rooms; returns ids of rooms seen for the first time."""
+        self._sync_grid(occ)
+        g = occ.grid
+        free, occupied, top, coarse = _coarsen(occ, self.config.segment_resolution)
+        seg = segment_rooms(free, occupied, top, coarse, self.config.rooms)
+        f = int(round(coarse.resolution / g.resolution))
+        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1)[:g.rows, :g.cols]
+        pad = ((0, g.rows - fine.shape[0]), (0, g.cols - fine.shape[1]))
+        seg.labels = np.pad(fine, pad) * occ.free()
+        previous = {rid: self._dense(r.mask) for rid, r in self.graph.rooms.items()}
+        match = match_labels(previous, seg.labels)
+        rooms: dict[str, RoomNode] = {}
+        new: list[str] = []
+        label_to_id: dict[int, str] = {}
+        for k, rid in match.items():
+            mask = seg.labels == k
+            area = float(mask.sum()) * g.resolution ** 2
+            if area < self.config.rooms.min_room_area:
+                continue
+            if rid is None:
+                rid = f"room_{self._next_room}"
+                self._next_room += 1
+                node = RoomNode(rid, np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
+                new.append(rid)
+            else:
+                node = self.graph.rooms[rid]
+            node.mask = np.flatnonzero(mask)
+            node.polygon = mask_polygon(_block_any(mask, f), coarse)
+            node.area = area
+            rr, cc = np.divmod(node.mask, g.cols)
+            cxy = g.to_world(rr, cc).mean(axis=0)
+            node.centroid = (float(cxy[0]), float(cxy[1]))
+            rooms[rid] = node
+            label_to_id[k] = rid
+        self.graph.rooms = rooms
+        self.graph.room_edges = {}
+        for (a, b), door in seg.doors.items():
+            if a in label_to_id and b in label_to_id:
+                ra, rb = sorted((label_to_id[a], label_to_id[b]))
+                self.graph.room_edges[(ra, rb)] = door
+        for v in self.graph.viewpoints.values():
+            v.room = self.room_at(v.position[:2])
+        self._assign_object_rooms()
+        self._best_views()
+        self.graph.t = t
+        self.new_rooms = new
+        return new
+
+    def _dense(self, flat: np.ndarray) -> np.ndarray:
+        m = np.zeros(self.grid.shape, dtype=bool)
+        m.flat[flat[(flat >= 0) & (flat < m.size)]] = True
+        return m
+
+    def room_at(self, xy) -> str | None:
+        """The room whose mask holds the point, else the room with the nearest mask cell (a
+        point on a wall, in a doorway or on furniture belongs to its nearest room)."""
+        g = self.grid
+        if g is None or not self.graph.rooms:
+            return None
+        r, c = g.to_index(np.asarray(xy, dtype=float))
+        if not g.contains(r, c):
+            return None
+        idx = int(r) * g.cols + int(c)
+        for rid, room in self.graph.rooms.items():
+            if np.any(room.mask == idx):
+                return rid
+        best, best_d = None, np.inf
+        for rid, room in self.graph.rooms.items():
+            rr, cc = np.divmod(room.mask, g.cols)
+            if len(rr):
+                d = float(np.min(np.hypot(rr - r, cc - c)))
+                if d < best_d:
+                    best, best_d = rid, d
+        return best
+
+    def maybe_add_viewpoint(self, pose: Pose, panorama: Panorama | None, occ: OccupancyMap
+                            ) -> ViewpointNode | None:
+        """Add a viewpoint when the pose's coverage is novel enough (needs a panorama)."""
+        if panorama is None or occ.grid is None:
+            return None
+        self._sync_grid(occ)
+        cov = coverage_mask(occ, (pose.x, pose.y), self.config.d_cover, self.config.rays)
+        novel = np.setdiff1d(cov, self.covered, assume_unique=True)
+        cell = occ.grid.resolution ** 2
+        if novel.size * cell <= max(self.config.epsilon, self.config.novel_ratio * cov.size * cell):
+            return None
+        vid = f"vp_{self._next_vp}"
+        self._next_vp += 1
+        node = ViewpointNode(vid, (pose.x, pose.y, panorama.pose.z), cov,
+                             self.room_at((pose.x, pose.y)),
+                             encode_panorama(panorama.rgb, self.config.image_width),
+                             panorama.image_id)
+        self.graph.viewpoints[vid] = node
+        self.covered = np.union1d(self.covered, cov)
+        return node
+
+    def update_objects(self, instances: list[ObjectInstance]) -> None:
+        """Mirror the confirmed instances as object nodes, with their room and viewpoint
+        edges."""
+        keep = {}
+        for inst in instances:
+            old = self.graph.objects.get(inst.id)
+            node = ObjectNode(inst.id, inst.category, float(inst.confidence),
+                              tuple(float(v) for v in inst.center),
+                              tuple(float(v) for v in inst.size),
+                              dict(old.attributes) if old else {}, None,
+                              old.rejected if old else False)
+            keep[inst.id] = node
+        self.graph.objects = keep
+        self._assign_object_rooms()
+        by_image = {v.image_id: v.id for v in self.graph.viewpoints.values()}
+        edges = set()
+        for inst in instances:
+            for image in inst.seen_from:
+                if image in by_image:
+                    edges.add((by_image[image], inst.id))
+        g = self.grid
+        if g is not None:
+            for v in self.graph.viewpoints.values():
+                for o in self.graph.objects.values():
+                    r, c = g.to_index(np.asarray(o.center[:2]))
+                    if g.contains(r, c) and np.any(v.coverage == int(r) * g.cols + int(c)):
+                        edges.add((v.id, o.id))
+        self.graph.viewpoint_objects = edges
+
+    def _assign_object_rooms(self) -> None:
+        for o in self.graph.objects.values():
+            o.room = self.room_at(o.center[:2])
+
+    def _best_views(self) -> None:
+        for room in self.graph.rooms.values():
+            best, count = None, 0
+            for v in self.graph.viewpoints.values():
+                n = int(np.intersect1d(v.coverage, room.mask, assume_unique=True).size)
+                if n > count:
+                    best, count = v.id, n
+            room.best_view, room.best_view_cells = best, count

@@ -1,0 +1,136 @@
+"""Room segmentation from the robot's map (paper Sec. IV-A, after Hydra and HOV-SG).
+
+Walls are told from furniture by their points: cells whose points reach high (``top``), or
+occupied cells in long straight runs (a morphological opening with line elements, the grid
+form of fitting planes to wall points). Dilating the walls by more than half a door's width
+cuts the free space at every doorway; each remaining connected component seeds a room, and the
+seeds grow back over all free space. Where two rooms' masks meet, the boundary is a doorway: a
+room-room edge. Room identity is kept as the map grows by matching each new segmentation to
+the previous rooms by overlap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from shapely.geometry import MultiPolygon, Polygon, box
+from shapely.ops import unary_union
+
+from sysnav.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class RoomConfig:
+    wall_height: float = 1.3
+    wall_run: float = 1.2
+    door_half_width: float = 0.5
+    min_room_area: float = 2.0
+    min_seed_area: float = 1.0
+
+
+@dataclass
+class Segmentation:
+    labels: np.ndarray
+    doors: dict[tuple[int, int], tuple[float, float]]
+
+
+def wall_mask(occupied: np.ndarray, top: np.ndarray, resolution: float,
+              cfg: RoomConfig) -> np.ndarray:
+    tall = occupied & (top >= cfg.wall_height)
+    n = max(3, int(round(cfg.wall_run / resolution)))
+    runs = ndimage.binary_opening(occupied, structure=np.ones((1, n), dtype=bool)) | \
+        ndimage.binary_opening(occupied, structure=np.ones((n, 1), dtype=bool))
+    return tall | runs
+
+
+def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid: GridSpec,
+                  cfg: RoomConfig = RoomConfig()) -> Segmentation:
+    res = grid.resolution
+    walls = wall_mask(occupied, top, res, cfg)
+    cut = ndimage.distance_transform_edt(~walls) * res > cfg.door_half_width
+    seeds, n = ndimage.label(free & cut)
+    if n == 0:
+        return Segmentation(np.zeros(free.shape, dtype=np.int32), {})
+    sizes = ndimage.sum_labels(np.ones_like(seeds), seeds, index=np.arange(1, n + 1)) * res ** 2
+    keep = np.flatnonzero(sizes >= cfg.min_seed_area) + 1
+    seeds = np.where(np.isin(seeds, keep), seeds, 0)
+    _, idx = ndimage.distance_transform_edt(seeds == 0, return_indices=True)
+    grown = seeds[idx[0], idx[1]]
+    labels = np.where(free, grown, 0).astype(np.int32)
+    reach = ndimage.distance_transform_edt(seeds == 0) * res
+    labels[reach > 6.0] = 0
+    doors: dict[tuple[int, int], tuple[float, float]] = {}
+    for axis in (0, 1):
+        a = labels
+        b = np.roll(labels, -1, axis=axis)
+        edge = (a > 0) & (b > 0) & (a != b)
+        if axis == 0:
+            edge[-1, :] = False
+        else:
+            edge[:, -1] = False
+        rr, cc = np.nonzero(edge)
+        pairs = np.stack([np.minimum(a[rr, cc], b[rr, cc]), np.maximum(a[rr, cc], b[rr, cc])],
+                         axis=1)
+        for (p, q) in np.unique(pairs, axis=0):
+            sel = (pairs[:, 0] == p) & (pairs[:, 1] == q)
+            if sel.sum() < 3:
+                continue
+            xy = grid.to_world(rr[sel], cc[sel]).mean(axis=0)
+            doors[(int(p), int(q))] = (float(xy[0]), float(xy[1]))
+    return Segmentation(labels, doors)
+
+
+def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
+    """The outline of a room mask in the world frame (the largest part, holes dropped)."""
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return np.zeros((0, 2))
+    res = grid.resolution
+    runs = []
+    for r in np.unique(rows):
+        cs = np.sort(cols[rows == r])
+        breaks = np.flatnonzero(np.diff(cs) > 1)
+        starts = np.concatenate([[cs[0]], cs[breaks + 1]])
+        ends = np.concatenate([cs[breaks], [cs[-1]]])
+        y0 = grid.origin_y + r * res
+        for s, e in zip(starts, ends):
+            x0 = grid.origin_x + s * res
+            runs.append(box(x0, y0, grid.origin_x + (e + 1) * res, y0 + res))
+    shape = unary_union(runs).simplify(res * 0.75)
+    if isinstance(shape, MultiPolygon):
+        shape = max(shape.geoms, key=lambda g: g.area)
+    if not isinstance(shape, Polygon) or shape.is_empty:
+        return np.zeros((0, 2))
+    return np.asarray(shape.exterior.coords)[:-1]
+
+
+def match_labels(previous: dict[str, np.ndarray], labels: np.ndarray, min_iou: float = 0.2
+                 ) -> dict[int, str | None]:
+    """Which previous room each new label continues (by overlap), or None for a new room.
+
+    A previous room keeps its id for the new label that overlaps it most; a label claimed by
+    no previous room is new."""
+    out: dict[int, str | None] = {}
+    taken: set[str] = set()
+    new_ids = [int(k) for k in np.unique(labels) if k > 0]
+    scores = []
+    for k in new_ids:
+        m = labels == k
+        for rid, old in previous.items():
+            if old.shape != m.shape:
+                continue
+            inter = int((old & m).sum())
+            if inter == 0:
+                continue
+            frac_old = inter / max(int(old.sum()), 1)
+            scores.append((frac_old, k, rid))
+    for frac, k, rid in sorted(scores, reverse=True):
+        if k in out or rid in taken or frac < min_iou:
+            continue
+        out[k] = rid
+        taken.add(rid)
+    for k in new_ids:
+        out.setdefault(k, None)
+    return out

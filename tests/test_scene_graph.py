@@ -1,0 +1,131 @@
+"""The scene graph built online from ray-cast data: stable room ids, viewpoint spacing, edges,
+export."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from sysnav.embodiments import get_embodiment
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.pipeline import Perception
+from sysnav.scene.builder import SceneGraphBuilder
+from sysnav.scene.graph import SCENE_GRAPH_FORMAT
+from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
+from sysnav.sim.world import Room, Wall, World
+from sysnav.types import Pose
+
+from tests.worlds import box_room, two_rooms_world
+
+
+def _scan(sim, occ, body, pose):
+    obs = sim.place(pose)
+    occ.update(obs.lidar, np.array([pose.x, pose.y, body.lidar_height]), 0.0, body.radius)
+    return obs
+
+
+def test_room_ids_stay_put_as_the_map_grows():
+    world = two_rooms_world()
+    body = get_embodiment("wheeled")
+    sim = Simulator(world, body, SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(body))
+    builder = SceneGraphBuilder()
+    sim.reset(Pose(1.5, 2.5, 0.0, 0.0))
+    for x in np.arange(1.5, 4.0, 0.25):
+        _scan(sim, occ, body, Pose(float(x), 2.5, 0.0, 0.0))
+    builder.update_rooms(occ, 1.0)
+    first = {rid: r.centroid for rid, r in builder.graph.rooms.items()}
+    living = min(first, key=lambda rid: abs(first[rid][0] - 2.5))
+    for x in np.arange(4.0, 8.5, 0.25):
+        _scan(sim, occ, body, Pose(float(x), 2.5, 0.0, 0.0))
+        builder.update_rooms(occ, 2.0)
+    rooms = builder.graph.rooms
+    assert living in rooms and rooms[living].centroid[0] < 5.0
+    assert len(rooms) == 2
+    bedroom = next(r for r in rooms if r != living)
+    assert rooms[bedroom].centroid[0] > 5.0
+    (a, b), door = next(iter(builder.graph.room_edges.items()))
+    assert {a, b} == {living, bedroom}
+    assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 2.5) < 0.6
+
+
+def test_a_viewpoint_is_added_past_d_cover_and_not_before():
+    pts = [(0.0, 0.0), (20.0, 0.0), (20.0, 2.4), (0.0, 2.4)]
+    walls = [Wall(pts[i], pts[(i + 1) % 4], 0.12, 2.6) for i in range(4)]
+    world = World("corridor", [Room("room_0", "corridor", pts)], walls, [], [], 2.6)
+    body = get_embodiment("wheeled")
+    sim = Simulator(world, body, SimConfig(panorama_period=0.1))
+    occ = OccupancyMap(MapConfig.for_body(body))
+    builder = SceneGraphBuilder()
+    obs = sim.reset(Pose(2.0, 1.2, 0.0, 0.0))
+    added = []
+    for x in np.arange(2.0, 12.0, 0.25):
+        obs = _scan(sim, occ, body, Pose(float(x), 1.2, 0.0, 0.0))
+        if builder.maybe_add_viewpoint(obs.pose, obs.panorama, occ) is not None:
+            added.append(float(x))
+    d = builder.config.d_cover
+    assert added[0] == 2.0
+    gaps = np.diff(added)
+    assert len(added) >= 3
+    assert (gaps >= 0.8 * d).all() and (gaps <= 1.5 * d).all()
+    vp = builder.graph.viewpoints["vp_0"]
+    assert vp.image is not None and len(vp.image) < 60_000
+
+
+def test_every_object_node_has_exactly_one_room_edge_and_export_is_valid(apartments):
+    world = apartments[3]
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body)
+    perc = Perception(body, SimDetector(world, scene.mesh, "realistic", seed=2), [])
+    builder = SceneGraphBuilder()
+    from sysnav.eval.tour import room_tour
+    tour = room_tour(world, body, np.random.default_rng(1), spacing=0.12)
+    obs = sim.reset(Pose(*tour[0][:2], 0.0, tour[0][2]))
+    for x, y, yaw in tour[1:]:
+        perc.update(obs)
+        if obs.panorama is not None:
+            builder.maybe_add_viewpoint(obs.pose, obs.panorama, perc.map)
+        if sim.kin.collision.free(np.array([[x, y]]), body.radius)[0]:
+            obs = sim.place(Pose(x, y, 0.0, yaw))
+    builder.update_rooms(perc.map, obs.t)
+    builder.update_objects(perc.fusion.confirmed())
+    g = builder.graph
+    assert len(g.objects) >= 10 and len(g.rooms) >= 2 and len(g.viewpoints) >= 3
+    edges = g.edges()
+    for o in g.objects:
+        assert sum(e.kind == "room-object" and e.target == o for e in edges) == 1
+    for v in g.viewpoints:
+        assert sum(e.kind == "room-viewpoint" and e.target == v for e in edges) == 1
+    assert any(e.kind == "viewpoint-object" for e in edges)
+    assert any(e.kind == "room-room" for e in edges)
+    doc = json.loads(json.dumps(g.to_dict()))
+    assert doc["format"] == SCENE_GRAPH_FORMAT
+    assert {e["kind"] for e in doc["edges"]} >= {"room-room", "room-object", "room-viewpoint",
+                                                 "viewpoint-object"}
+    nxg = g.to_networkx()
+    assert nxg.number_of_nodes() == len(g.rooms) + len(g.viewpoints) + len(g.objects)
+    g.relations[(next(iter(g.objects)), list(g.objects)[1])] = "near"
+    assert any(e.kind == "object-object" for e in g.edges())
+
+
+def test_scene_graph_drawing_writes_a_picture(tmp_path):
+    from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph, ViewpointNode
+    from sysnav.viz.scene_graph import render_scene_graph
+    g = SceneGraph()
+    g.rooms["room_0"] = RoomNode("room_0", np.zeros(0, dtype=np.int64),
+                                 np.array([[0, 0], [4, 0], [4, 3], [0, 3]]), "kitchen", 0.8,
+                                 centroid=(2.0, 1.5))
+    g.rooms["room_1"] = RoomNode("room_1", np.zeros(0, dtype=np.int64),
+                                 np.array([[4, 0], [8, 0], [8, 3], [4, 3]]), centroid=(6.0, 1.5))
+    g.room_edges[("room_0", "room_1")] = (4.0, 1.5)
+    g.viewpoints["vp_0"] = ViewpointNode("vp_0", (1.0, 1.0, 1.0), np.zeros(0, dtype=np.int64),
+                                         "room_0")
+    g.objects["obj_0"] = ObjectNode("obj_0", "refrigerator", 0.9, (0.5, 0.5, 0.9),
+                                    (0.8, 0.7, 1.8), room="room_0")
+    g.viewpoint_objects.add(("vp_0", "obj_0"))
+    out = tmp_path / "g.png"
+    render_scene_graph(g, out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
