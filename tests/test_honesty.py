@@ -11,7 +11,7 @@ from pathlib import Path
 
 import sysnav
 
-AGENT = ("perception", "scene", "reasoning", "planning", "control")
+AGENT = ("perception", "scene", "reasoning", "planning", "control", "agents")
 TRUTH = ("sysnav.sim", "sysnav.eval")
 
 

@@ -22,7 +22,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sysnav.cli import episodes_cmd, world_cmd
+    from sysnav.cli import episodes_cmd, run_cmd, world_cmd
 
     parser = _Parser(prog="sysnav", description="SysNav object navigation: worlds, simulation, "
                                                 "agents and evaluation.")
@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     world_cmd.register(sub)
     episodes_cmd.register(sub)
+    run_cmd.register(sub)
     return parser
 
 

@@ -97,7 +97,8 @@ def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
         y0 = grid.origin_y + r * res
         for s, e in zip(starts, ends):
             x0 = grid.origin_x + s * res
-            runs.append(box(x0, y0, grid.origin_x + (e + 1) * res, y0 + res))
+            runs.append(box(x0 - 1e-6, y0 - 1e-6, grid.origin_x + (e + 1) * res + 1e-6,
+                            y0 + res + 1e-6))
     shape = unary_union(runs).simplify(res * 0.75)
     if isinstance(shape, MultiPolygon):
         shape = max(shape.geoms, key=lambda g: g.area)

@@ -1,0 +1,1 @@
+"""Agents: SysNav and the baselines, all on the same perception and base autonomy."""

@@ -1,0 +1,74 @@
+"""``RoomPolicy``: rooms as the unit of decision (paper Sec. IV-B).
+
+Early-stop mode: while room i is explored and a new room j appears, the reasoner says stay or
+switch (each room is put to it at most ``max_early_stop`` times). Room-query mode: when room i
+is covered without the target, the reasoner picks among the uncovered rooms. The contexts are
+built from the scene graph only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysnav.reasoning.protocol import ObjectInfo, Reasoner, RoomInfo
+from sysnav.scene.graph import RoomNode, SceneGraph
+from sysnav.types import Goal
+
+
+@dataclass(frozen=True)
+class RoomPolicyConfig:
+    early_stop: bool = True
+    max_early_stop: int = 2
+
+
+def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
+    objs = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size, dict(o.attributes))
+            for o in graph.objects_in(room.id)]
+    return RoomInfo(room.id, room.type, room.type_confidence, objs,
+                    float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
+                    room.state, room.centroid, room.polygon)
+
+
+class RoomPolicy:
+    def __init__(self, reasoner: Reasoner, goal: Goal,
+                 config: RoomPolicyConfig = RoomPolicyConfig()) -> None:
+        self.reasoner = reasoner
+        self.goal = goal
+        self.config = config
+        self.current: str | None = None
+
+    def on_new_rooms(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray
+                     ) -> bool:
+        """Early stop: returns True when the policy switched to one of the new rooms."""
+        if not self.config.early_stop or self.current not in graph.rooms:
+            return False
+        cur = graph.rooms[self.current]
+        for rid in new_rooms:
+            room = graph.rooms.get(rid)
+            if room is None or room.state == "covered" or rid == self.current:
+                continue
+            if room.early_stop_queries >= self.config.max_early_stop:
+                continue
+            room.early_stop_queries += 1
+            verdict = self.reasoner.early_stop(room_info(graph, cur, robot),
+                                               room_info(graph, room, robot), self.goal)
+            if verdict.switch:
+                self.current = rid
+                return True
+        return False
+
+    def choose_next(self, graph: SceneGraph, robot: np.ndarray,
+                    trajectory: np.ndarray | None = None) -> str | None:
+        """Room query over the uncovered rooms (None when every room is covered)."""
+        cands = [r for r in graph.rooms.values() if r.state != "covered"]
+        if not cands:
+            return None
+        if len(cands) == 1:
+            self.current = cands[0].id
+            return self.current
+        choice = self.reasoner.room_query([room_info(graph, r, robot) for r in cands],
+                                          self.goal, trajectory)
+        self.current = choice.room_id if choice.room_id in graph.rooms else cands[0].id
+        return self.current
