@@ -13,7 +13,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from scipy import ndimage
 
 from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import get_embodiment
@@ -35,10 +34,7 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
         body = get_embodiment(name)
         rng = np.random.default_rng(seed)
         trav = body_traversability(world, body)
-        labels, _ = ndimage.label(trav.free, structure=np.ones((3, 3)))
-        sizes = np.bincount(labels.ravel())
-        sizes[0] = 0
-        ok = (labels == int(np.argmax(sizes))) & (trav.clearance > body.radius + 0.2)
+        ok = trav.largest_component() & (trav.clearance > body.radius + 0.2)
         rows, cols = np.nonzero(ok)
         picks = rng.choice(len(rows), size=n_wp + 1, replace=False)
         pts = trav.grid.to_world(rows[picks], cols[picks])

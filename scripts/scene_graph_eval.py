@@ -48,7 +48,7 @@ def evaluate(world, seed: int) -> dict:
         draw(m, g, r.shape)
         truth[r.id] = m & occ.free()
     open_plan = {rid for d in world.doors if d.extra.get("kind") == "opening" for rid in d.rooms}
-    pred = {rid: builder._dense(node.mask) for rid, node in builder.graph.rooms.items()}
+    pred = {rid: builder.dense_mask(node.mask) for rid, node in builder.graph.rooms.items()}
     match = {}
     for tid, tm in truth.items():
         for pid, pm in pred.items():

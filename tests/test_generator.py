@@ -31,10 +31,7 @@ def _door_graph(world: World) -> nx.MultiGraph:
 
 def _check_reachability(world: World) -> None:
     trav = traversability(world, ROBOT_RADIUS, resolution=0.05)
-    labels, _ = ndimage.label(trav.free, structure=np.ones((3, 3)))
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    comp = labels == int(np.argmax(sizes))
+    comp = trav.largest_component()
     for room in world.rooms:
         mask = np.zeros(trav.grid.shape, dtype=bool)
         draw(mask, trav.grid, room.shape)

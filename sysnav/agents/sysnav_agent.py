@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import Embodiment
@@ -24,7 +25,7 @@ from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
 from sysnav.planning.targets import TargetManager, approach_pose
 from sysnav.reasoning.goal import GoalParser
 from sysnav.reasoning.protocol import Reasoner
-from sysnav.scene.builder import SceneGraphBuilder, coverage_mask
+from sysnav.scene.builder import SceneGraphBuilder, coverage_mask, realign
 from sysnav.types import Command, Goal, Observation
 
 
@@ -88,8 +89,7 @@ class SysNavAgent:
     def _update_seen(self, obs: Observation) -> None:
         occ = self.perception.map
         if self._seen_grid is not None and occ.grid != self._seen_grid:
-            from sysnav.scene.builder import _realign
-            self.seen = _realign(self.seen, self._seen_grid, occ.grid)
+            self.seen = realign(self.seen, self._seen_grid, occ.grid)
         self._seen_grid = occ.grid
         cov = coverage_mask(occ, (obs.pose.x, obs.pose.y), self.config.d_cover, 180)
         self.seen = np.union1d(self.seen, cov)
@@ -219,7 +219,7 @@ class SysNavAgent:
             if rid is None or rid not in g.rooms:
                 break
             room = g.rooms[rid]
-            mask = self.builder._dense(room.mask)
+            mask = self.builder.dense_mask(room.mask)
             if self.builder.room_at(here) != rid and room.state == "unvisited":
                 return self._room_entry(room, mask, here)
             plan = self.explorer.plan(occ.grid, occ.free(), occ.occupied(), mask, covered, here)
@@ -236,7 +236,6 @@ class SysNavAgent:
 
     def _room_entry(self, room, mask: np.ndarray, here: np.ndarray) -> np.ndarray:
         """The room's most open cell near its centroid: a safe first waypoint inside it."""
-        from scipy import ndimage
         occ = self.perception.map
         clearance = ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution
         ok = mask & (clearance > self.body.radius + 0.2)
@@ -247,7 +246,6 @@ class SysNavAgent:
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
         """Frontier fallback: the nearest reachable free cell next to unknown space."""
-        from scipy import ndimage
         occ = self.perception.map
         free = occ.free()
         unknown = ~occ.known()

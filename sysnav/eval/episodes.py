@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 import shapely
-from scipy import ndimage
 
 from sysnav.embodiments import Embodiment, get_embodiment
 from sysnav.jsonio import Reader, read_json, write_json
@@ -158,10 +157,7 @@ class EpisodeMaker:
     def _starts(self, scene: WorldScene) -> tuple[np.ndarray, np.ndarray]:
         """Candidate start cells (the main free component, off walls) and their rooms."""
         trav = body_traversability(scene.world, self.body)
-        labels = ndimage.label(trav.free, structure=np.ones((3, 3)))[0]
-        sizes = np.bincount(labels.ravel())
-        sizes[0] = 0
-        inner = (labels == int(np.argmax(sizes))) & (trav.clearance > self.body.radius + 0.15)
+        inner = trav.largest_component() & (trav.clearance > self.body.radius + 0.15)
         rows, cols = np.nonzero(inner)
         xy = trav.grid.to_world(rows, cols)
         room_of = np.full(len(xy), "", dtype=object)

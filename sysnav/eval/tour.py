@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage
 
 from sysnav.embodiments import Embodiment
 from sysnav.sim.truth import Traversability, geodesic_field, traversability
@@ -45,10 +44,7 @@ def room_tour(world: World, body: Embodiment, rng: np.random.Generator, spacing:
     """Poses (x, y, yaw) along truth shortest paths visiting the most open cell of each room,
     kept 10 cm further from obstacles than the robot needs."""
     trav = trav or traversability(world, body.radius + 0.1, 0.1, body.height, body.step_height)
-    labels, _ = ndimage.label(trav.free, structure=np.ones((3, 3)))
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    main = labels == int(np.argmax(sizes))
+    main = trav.largest_component()
     goals = []
     for room in world.rooms:
         mask = np.zeros(trav.grid.shape, dtype=bool)

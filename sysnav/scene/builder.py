@@ -54,7 +54,7 @@ def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, ra
     return np.unique(r[seen] * g.cols + c[seen])
 
 
-def _realign(mask_idx: np.ndarray, old: GridSpec, new: GridSpec) -> np.ndarray:
+def realign(mask_idx: np.ndarray, old: GridSpec, new: GridSpec) -> np.ndarray:
     """Flat cell indices from one grid to a grown one (same resolution)."""
     r, c = np.divmod(mask_idx, old.cols)
     dr = int(round((old.origin_y - new.origin_y) / new.resolution))
@@ -109,11 +109,11 @@ class SceneGraphBuilder:
 
     def _sync_grid(self, occ: OccupancyMap) -> None:
         if self.grid is not None and occ.grid != self.grid:
-            self.covered = _realign(self.covered, self.grid, occ.grid)
+            self.covered = realign(self.covered, self.grid, occ.grid)
             for v in self.graph.viewpoints.values():
-                v.coverage = _realign(v.coverage, self.grid, occ.grid)
+                v.coverage = realign(v.coverage, self.grid, occ.grid)
             for room in self.graph.rooms.values():
-                room.mask = _realign(room.mask, self.grid, occ.grid)
+                room.mask = realign(room.mask, self.grid, occ.grid)
         self.grid = occ.grid
 
     def update_rooms(self, occ: OccupancyMap, t: float) -> list[str]:
@@ -126,7 +126,7 @@ class SceneGraphBuilder:
         fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1)[:g.rows, :g.cols]
         pad = ((0, g.rows - fine.shape[0]), (0, g.cols - fine.shape[1]))
         seg.labels = np.pad(fine, pad) * occ.free()
-        previous = {rid: self._dense(r.mask) for rid, r in self.graph.rooms.items()}
+        previous = {rid: self.dense_mask(r.mask) for rid, r in self.graph.rooms.items()}
         match = match_labels(previous, seg.labels)
         rooms: dict[str, RoomNode] = {}
         new: list[str] = []
@@ -165,7 +165,8 @@ class SceneGraphBuilder:
         self.new_rooms = new
         return new
 
-    def _dense(self, flat: np.ndarray) -> np.ndarray:
+    def dense_mask(self, flat: np.ndarray) -> np.ndarray:
+        """A boolean grid mask from flat cell indices (room masks are stored sparse)."""
         m = np.zeros(self.grid.shape, dtype=bool)
         m.flat[flat[(flat >= 0) & (flat < m.size)]] = True
         return m

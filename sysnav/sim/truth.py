@@ -36,6 +36,14 @@ class Traversability:
     free: np.ndarray
     radius: float
 
+    def largest_component(self) -> np.ndarray:
+        """The biggest connected free region: the building's floor, without pockets behind
+        furniture."""
+        labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        return labels == int(np.argmax(sizes))
+
     def reachable_from(self, xy: np.ndarray) -> np.ndarray:
         """The connected free component holding the point (all False if the point is blocked)."""
         labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))
