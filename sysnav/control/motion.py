@@ -2,8 +2,7 @@
 
 The follower picks a look-ahead point on the chosen local path; the motion module turns it into
 a command within the embodiment's limits: holonomic bases (wheeled mecanum, quadruped) move
-straight toward it, turning to face it only when it is ahead (their sensors see all round,
-and chasing a target behind them makes the heading oscillate); the humanoid turns in place first and keeps its
+straight toward it while turning to face it; the humanoid turns in place first and keeps its
 lateral velocity within its small limit; the Habitat adapter turns the same intent into
 discrete actions. Speed falls near obstacles.
 """
@@ -42,8 +41,6 @@ class MotionModule:
         v = min(b.max_vx * scale, (0.8 * dist + 0.05) if final else b.max_vx * scale)
         wz = float(np.clip(1.5 * angle, -b.max_wz, b.max_wz))
         if b.holonomic:
-            if abs(angle) > math.pi / 2:
-                wz = 0.0
             direction = target / max(dist, 1e-6)
             vx, vy = v * direction[0], v * direction[1]
             if vx < 0:
