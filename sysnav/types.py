@@ -6,7 +6,6 @@ driver can produce and consume them without importing each other.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -25,9 +24,6 @@ class Pose:
     @property
     def xy(self) -> np.ndarray:
         return np.array([self.x, self.y], dtype=float)
-
-    def distance_to(self, other: "Pose") -> float:
-        return math.hypot(self.x - other.x, self.y - other.y)
 
 
 @dataclass

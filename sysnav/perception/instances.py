@@ -10,7 +10,6 @@ fail to confirm is dropped.
 
 from __future__ import annotations
 
-from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -215,11 +214,4 @@ def _crop(rgb: np.ndarray, mask: np.ndarray, pad: int = 4) -> np.ndarray:
     out = np.zeros((r1 - r0, c1 - c0, 4), dtype=np.uint8)
     out[..., :3] = rgb[r0:r1, c0:c1]
     out[..., 3] = mask[r0:r1, c0:c1] * 255
-    return out
-
-
-def group_by_category(instances: list[ObjectInstance]) -> dict[str, list[ObjectInstance]]:
-    out: dict[str, list[ObjectInstance]] = defaultdict(list)
-    for o in instances:
-        out[o.category].append(o)
     return out

@@ -6,9 +6,6 @@ truth. Every reasoner (prior, VLM, oracle) answers the same five questions.
 
 from __future__ import annotations
 
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from typing import Any, Protocol
 
@@ -122,12 +119,6 @@ class DecisionLog:
 
     def clear(self) -> None:
         self.records.clear()
-
-    @contextmanager
-    def timed(self) -> Iterator[list[float]]:
-        box = [time.perf_counter()]
-        yield box
-        box.append((time.perf_counter() - box[0]) * 1000)
 
 
 class Reasoner(Protocol):

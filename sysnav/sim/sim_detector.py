@@ -20,7 +20,7 @@ pixels within 12 m, full masks, true labels).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -156,8 +156,3 @@ class SimDetector:
             conf = 0.2 + 0.3 * self.rng.beta(2.0, 2.0)
             out.append(Detection(cat, float(conf), mask, image_id))
         return out
-
-
-def preset(name: str, **changes) -> DetectorNoise:
-    return replace(PRESETS[name], **changes)
-

@@ -44,14 +44,6 @@ class Traversability:
         sizes[0] = 0
         return labels == int(np.argmax(sizes))
 
-    def reachable_from(self, xy: np.ndarray) -> np.ndarray:
-        """The connected free component holding the point (all False if the point is blocked)."""
-        labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))
-        r, c = self.grid.to_index(np.asarray(xy, dtype=float))
-        if not self.grid.contains(r, c) or labels[r, c] == 0:
-            return np.zeros(self.grid.shape, dtype=bool)
-        return labels == labels[r, c]
-
 
 def obstacle_mask(world: World, grid: GridSpec, obstacle_top: float = OBSTACLE_TOP,
                   step_height: float = 0.0, touching: bool = False) -> np.ndarray:

@@ -48,11 +48,6 @@ class Wall:
         d = np.subtract(self.end, self.start)
         return d / max(np.linalg.norm(d), 1e-12)
 
-    def footprint(self) -> Polygon:
-        """The wall's rectangle seen from above (square-capped so that corners close)."""
-        return shapely.buffer(shapely.LineString([self.start, self.end]), self.thickness / 2,
-                              cap_style="square", join_style="mitre")
-
 
 @dataclass
 class Door:
