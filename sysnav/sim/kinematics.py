@@ -17,7 +17,8 @@ from scipy import ndimage
 from sysnav.embodiments import Embodiment
 from sysnav.grid import GridSpec
 from sysnav.sim.raster import draw
-from sysnav.sim.world import World, solid_wall_footprints
+from sysnav.sim.truth import obstacle_mask
+from sysnav.sim.world import World
 from sysnav.types import Command, DiscreteAction, Pose
 
 SUBSTEP = 0.02
@@ -25,7 +26,9 @@ SUBSTEP = 0.02
 
 @dataclass
 class CollisionMap:
-    """Clearance and ground height for one embodiment in one world."""
+    """Clearance and ground height for one embodiment in one world: the obstacles are the
+    scorer's (``truth.obstacle_mask``), so the robot collides with what the scorer plans
+    around."""
 
     grid: GridSpec
     clearance: np.ndarray
@@ -36,19 +39,13 @@ class CollisionMap:
     def build(world: World, body: Embodiment, resolution: float = 0.025) -> "CollisionMap":
         xmin, ymin, xmax, ymax = world.bounds()
         grid = GridSpec.covering(xmin, ymin, xmax, ymax, resolution, margin=1.0)
-        blocked = np.zeros(grid.shape, dtype=bool)
-        for foot in solid_wall_footprints(world, z=min(body.height, 0.05)):
-            draw(blocked, grid, foot)
+        blocked = obstacle_mask(world, grid, body.height, body.step_height)
         ground = np.zeros(grid.shape, dtype=np.float32)
         for obj in world.objects:
-            if obj.bottom >= body.height:
-                continue
             if obj.bottom <= 0.01 and obj.top <= body.step_height:
                 region = np.zeros(grid.shape, dtype=bool)
                 draw(region, grid, obj.footprint())
                 ground[region] = np.maximum(ground[region], obj.top)
-            else:
-                draw(blocked, grid, obj.footprint())
         clearance = (ndimage.distance_transform_edt(~blocked) * resolution).astype(np.float32)
         return CollisionMap(grid, clearance, ground, margin=resolution)
 

@@ -109,25 +109,26 @@ class Simulator:
     def step(self, cmd: Command) -> Observation:
         """Advance one step. A ``stop`` command ends nothing here: the episode runner decides."""
         before = self.true_pose
+        dt = self.config.dt
         if self.body.discrete:
-            action = cmd.action
-            if action is None:
+            if cmd.action is None:
                 raise ValueError("the Habitat profile takes discrete actions, not velocities")
-            res = self.kin.discrete(action)
-            dt = self.config.dt
+            res = self.kin.discrete(cmd.action)
         else:
-            dt = self.config.dt
             res = self.kin.step(cmd, dt)
+        return self._advance(before, res.distance, dt, res.bumped)
+
+    def _advance(self, before: Pose, moved: float, dt: float, bumped: bool) -> Observation:
+        """Bookkeeping after a motion (clock, path, collisions, odometry), then observe."""
         self.t = round(self.t + dt, 9)
         self.steps += 1
-        self.path_length += res.distance
-        if res.bumped:
+        self.path_length += moved
+        if bumped:
             self.collisions += 1
         p = self.true_pose
-        turned = math.remainder(p.yaw - before.yaw, 2 * math.pi)
-        self.odometry.update(res.distance, turned)
+        self.odometry.update(moved, math.remainder(p.yaw - before.yaw, 2 * math.pi))
         self.trajectory.append((self.t, p.x, p.y, p.yaw))
-        return self._observe(res.bumped)
+        return self._observe(bumped)
 
     def place(self, pose: Pose, dt: float | None = None) -> Observation:
         """Move the robot to ``pose`` as a scripted tour does (no dynamics, but never into
@@ -137,13 +138,7 @@ class Simulator:
         before = self.true_pose
         self.kin.reset(pose)
         moved = math.hypot(pose.x - before.x, pose.y - before.y)
-        self.path_length += moved
-        self.t = round(self.t + (dt or self.config.dt), 9)
-        self.steps += 1
-        p = self.true_pose
-        self.odometry.update(moved, math.remainder(p.yaw - before.yaw, 2 * math.pi))
-        self.trajectory.append((self.t, p.x, p.y, p.yaw))
-        return self._observe(False)
+        return self._advance(before, moved, dt or self.config.dt, False)
 
     def _observe(self, bumped: bool) -> Observation:
         p = self.true_pose
