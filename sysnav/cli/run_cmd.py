@@ -29,7 +29,7 @@ def _start(text: str) -> tuple[float, float, float]:
     return (vals[0], vals[1], vals[2] if len(vals) == 3 else 0.0)
 
 
-def _common(p: argparse.ArgumentParser) -> None:
+def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
     from sysnav.embodiments import EMBODIMENTS
     p.add_argument("--embodiment", default="wheeled",
                    choices=[k for k in EMBODIMENTS if k != "habitat"])
@@ -40,6 +40,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vlm-model", default=None)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--room-vocabulary", choices=["home", "building", "any"],
+                   default=default_rooms,
+                   help="room types the offline reasoner names (default: %(default)s)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,21 +52,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--start", type=_start, default=None, help="x,y,yaw (default: drawn)")
     run.add_argument("--time-limit", type=float, default=240.0)
     run.add_argument("--out", default="runs/run")
-    _common(run)
+    _common(run, "any")
     run.set_defaults(handler=_run)
     demo = sub.add_parser("demo", help="one episode in a built-in apartment, offline")
     demo.add_argument("--out", default="runs/demo")
-    _common(demo)
+    _common(demo, "home")
     demo.set_defaults(handler=_demo)
 
 
 def _reasoner(args, world, target_ids):
     from sysnav.reasoning.prior import PriorReasoner
-    rooms = "building" if len(world.rooms) > 12 else "home"
     if args.reasoner == "oracle":
         from sysnav.eval.oracle import OracleReasoner
         return OracleReasoner(world, target_ids)
-    prior = PriorReasoner(rooms=rooms)
+    prior = PriorReasoner(rooms=args.room_vocabulary)
     if args.reasoner == "vlm":
         from sysnav.reasoning.vlm import VLMConfig, VLMReasoner
         try:
@@ -139,7 +141,7 @@ def execute(args, world, episode, out: Path) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from sysnav.eval.episodes import Episode, EpisodeMaker
+    from sysnav.eval.episodes import Episode, EpisodeMaker, GoalTruth
     from sysnav.reasoning.embedding import shared_encoder
     from sysnav.reasoning.goal import GoalParser
     from sysnav.sim.world_io import load_world
@@ -148,7 +150,7 @@ def _run(args: argparse.Namespace) -> int:
     goal = GoalParser(shared_encoder()).parse(args.goal)
     if args.time_limit <= 0:
         raise SysNavInputError(f"--time-limit must be positive, got {args.time_limit}")
-    targets = _targets_for(world, goal)
+    targets = GoalTruth(world).targets(goal)
     if not targets:
         print(f"note: no instance in {args.world} satisfies {args.goal!r}; the run is scored "
               f"as a search that cannot succeed", file=sys.stderr)
@@ -165,33 +167,6 @@ def _run(args: argparse.Namespace) -> int:
                                f"does not fit there (inside or against an obstacle)")
     ep = Episode("run-0000", str(args.world), start, args.goal, targets, args.time_limit)
     return execute(args, world, ep, Path(args.out))
-
-
-def _targets_for(world, goal) -> list[str]:
-    """Instances that meet the parsed goal in truth (for scoring a free-form run)."""
-    from sysnav.eval.episodes import NEAR_DISTANCE
-    from sysnav.sim.truth import footprint_distance
-    objs = world.object_by_id()
-    rooms = world.room_by_id()
-    out = []
-    for o in world.objects:
-        if o.category != goal.category:
-            continue
-        ok = True
-        for c in goal.constraints:
-            if c.kind == "attribute":
-                ok &= (o.color if c.relation == "color" else o.attributes.get(c.relation)) == \
-                    c.value
-            elif c.kind == "room":
-                ok &= o.room is not None and rooms[o.room].type == c.value
-            elif c.relation == "on":
-                ok &= o.support is not None and objs[o.support].category == c.value
-            else:
-                ok &= any(footprint_distance(o, b.corners_xy()).min() <= NEAR_DISTANCE
-                          for b in world.objects if b.category == c.value)
-        if ok:
-            out.append(o.id)
-    return out
 
 
 DEMO_SEED = 11

@@ -23,6 +23,7 @@ from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import body_traversability, footprint_distance, visible_from
 from sysnav.sim.world import World, WorldObject
 from sysnav.sim.world_io import load_world
+from sysnav.types import Constraint, Goal
 
 EPISODES_FORMAT = "sysnav-episodes/1"
 DIFFICULTIES = ("easy", "medium", "hard")
@@ -103,10 +104,42 @@ class GoalSpec:
     targets: tuple[str, ...]
 
 
-def _near(a: WorldObject, b: WorldObject) -> bool:
-    corners = b.corners_xy()
-    return bool(footprint_distance(a, corners).min() <= NEAR_DISTANCE
+def objects_near(a: WorldObject, b: WorldObject) -> bool:
+    """Two objects are near when either footprint comes within ``NEAR_DISTANCE`` of the other."""
+    return bool(footprint_distance(a, b.corners_xy()).min() <= NEAR_DISTANCE
                 or footprint_distance(b, a.corners_xy()).min() <= NEAR_DISTANCE)
+
+
+class GoalTruth:
+    """The truth behind goal constraints: one definition for the episode maker, free-form
+    ``sysnav run`` goals and the oracle."""
+
+    def __init__(self, world: World) -> None:
+        self.objects = world.object_by_id()
+        self.rooms = world.room_by_id()
+        self.by_category: dict[str, list[WorldObject]] = {}
+        for o in world.objects:
+            self.by_category.setdefault(o.category, []).append(o)
+
+    def holds(self, o: WorldObject, c: Constraint) -> bool:
+        if c.kind == "attribute":
+            value = o.color if c.relation in (None, "color") else o.attributes.get(c.relation)
+            return value == c.value
+        if c.kind == "room":
+            return o.room is not None and self.rooms[o.room].type == c.value
+        others = self.by_category.get(c.value, [])
+        if c.relation == "on":
+            return o.support is not None and self.objects[o.support].category == c.value
+        if c.relation == "under":
+            return any(b.support == o.id for b in others)
+        if c.relation in ("near", "next_to"):
+            return any(objects_near(o, b) for b in others if b.id != o.id)
+        return False
+
+    def targets(self, goal: Goal) -> list[str]:
+        """Every instance of the goal's category that meets all its constraints."""
+        return [o.id for o in self.by_category.get(goal.category, [])
+                if all(self.holds(o, c) for c in goal.constraints)]
 
 
 def goal_candidates(world: World) -> dict[str, list[GoalSpec]]:
@@ -115,36 +148,30 @@ def goal_candidates(world: World) -> dict[str, list[GoalSpec]]:
     Constraint goals are kept only where the constraint discriminates: some instances of the
     category meet it and some do not (otherwise it is a plain goal in disguise).
     """
-    by_cat: dict[str, list[WorldObject]] = {}
-    for o in world.objects:
-        by_cat.setdefault(o.category, []).append(o)
-    objs = world.object_by_id()
-    rooms = world.room_by_id()
+    truth = GoalTruth(world)
     out: dict[str, list[GoalSpec]] = {k: [] for k in GOAL_KINDS}
 
-    def add(kind: str, text: str, chosen: list[WorldObject], pool: list[WorldObject]) -> None:
-        if chosen and (kind == "plain" or len(chosen) < len(pool)):
+    def add(kind: str, text: str, c: Constraint | None, pool: list[WorldObject]) -> None:
+        chosen = pool if c is None else [o for o in pool if truth.holds(o, c)]
+        if chosen and (kind == "plain" or len(chosen) < len(pool)) and \
+                (kind != "relation" or c.relation == "on" or len(chosen) <= 3):
             out[kind].append(GoalSpec(text, kind, tuple(sorted(o.id for o in chosen))))
 
-    for cat, pool in sorted(by_cat.items()):
-        add("plain", cat, pool, pool)
+    for cat, pool in sorted(truth.by_category.items()):
+        add("plain", cat, None, pool)
         for colour in sorted({o.color for o in pool if o.color}):
-            add("attribute", f"{cat}, {colour}", [o for o in pool if o.color == colour], pool)
-        supports = sorted({objs[o.support].category for o in pool if o.support})
+            add("attribute", f"{cat}, {colour}", Constraint("attribute", colour, "color"), pool)
+        supports = sorted({truth.objects[o.support].category for o in pool if o.support})
         for sup in supports:
-            add("relation", f"{cat}, on the {_phrase(sup)}",
-                [o for o in pool if o.support and objs[o.support].category == sup], pool)
-        for other, others in sorted(by_cat.items()):
-            if other == cat or other in supports:
-                continue
-            near = [o for o in pool if any(_near(o, b) for b in others)]
-            if near and len(near) <= 3:
-                add("relation", f"{cat}, near the {_phrase(other)}", near, pool)
-        for rtype in sorted({rooms[o.room].type for o in pool if o.room}):
-            if rtype in ("unknown", "corridor"):
-                continue
-            add("room", f"{cat}, in the {_phrase(rtype)}",
-                [o for o in pool if o.room and rooms[o.room].type == rtype], pool)
+            add("relation", f"{cat}, on the {_phrase(sup)}", Constraint("relation", sup, "on"),
+                pool)
+        for other in sorted(truth.by_category):
+            if other != cat and other not in supports:
+                add("relation", f"{cat}, near the {_phrase(other)}",
+                    Constraint("relation", other, "near"), pool)
+        for rtype in sorted({truth.rooms[o.room].type for o in pool if o.room}):
+            if rtype not in ("unknown", "corridor"):
+                add("room", f"{cat}, in the {_phrase(rtype)}", Constraint("room", rtype), pool)
     return out
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from sysnav.eval.episodes import objects_near
 from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
                                        ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
                                        RoomType)
@@ -56,6 +57,9 @@ class OracleReasoner:
                        for o in self.targets)
         return self.world_room(room) in self.target_rooms
 
+    def room_match(self, room_type: str, wanted: str) -> float:
+        return 1.0 if room_type == wanted else 0.0
+
     def room_category(self, room: RoomInfo) -> RoomType:
         t0 = time.perf_counter()
         rid = self.world_room(room)
@@ -95,15 +99,12 @@ class OracleReasoner:
 
     def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
                  images: list[np.ndarray] | None = None) -> RelationVerdict:
-        from sysnav.eval.episodes import NEAR_DISTANCE
-        from sysnav.sim.truth import footprint_distance
-
         t0 = time.perf_counter()
         wa, wb = self._match(a), self._match(b)
         if relation == "on":
             holds = wa.support == wb.id
         elif relation in ("near", "next_to"):
-            holds = bool(footprint_distance(wa, wb.corners_xy()).min() <= NEAR_DISTANCE)
+            holds = objects_near(wa, wb)
         else:
             holds = False
         self._record("relation", {"a": a.id, "b": b.id, "relation": relation}, {"holds": holds},
