@@ -69,9 +69,7 @@ class SysNavAgent:
         self.explorer = InRoomExplorer(self.body.radius, ExplorerConfig(d_cover=cfg.d_cover),
                                        np.random.default_rng(cfg.seed))
         self.policy = RoomPolicy(self.reasoner, goal, RoomPolicyConfig(early_stop=cfg.early_stop))
-        room_match = getattr(self.reasoner, "_room_match", None) or \
-            (lambda a, b: 1.0 if a == b else 0.0)
-        self.targets = TargetManager(self.reasoner, goal, room_match)
+        self.targets = TargetManager(self.reasoner, goal)
         self.mode = "explore"
         self.target: str | None = None
         self.stop_reason: str | None = None

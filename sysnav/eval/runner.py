@@ -63,8 +63,9 @@ def run_episode(scene: WorldScene, episode: Episode, goal: Goal, agent: Any, bod
             check = scorer.check(sim.true_pose)
             success = check.success
             reason = "success" if success else "wrong_object"
-        elif reason == "stuck" or getattr(getattr(agent, "nav", None), "status", "") == "stuck":
-            reason = "stuck" if reason != "gave_up" else reason
+        elif reason == "time_limit" and getattr(getattr(agent, "nav", None), "status",
+                                                "") == "stuck":
+            reason = "stuck"
         length = sim.path_length
         finite = math.isfinite(shortest)
         base.update({

@@ -28,10 +28,9 @@ def object_info(node: ObjectNode, inst: ObjectInstance | None) -> ObjectInfo:
 
 
 class TargetManager:
-    def __init__(self, reasoner: Reasoner, goal: Goal, room_match) -> None:
+    def __init__(self, reasoner: Reasoner, goal: Goal) -> None:
         self.reasoner = reasoner
         self.goal = goal
-        self.room_match = room_match
         self.verdicts: dict[str, bool] = {}
 
     def candidates(self, graph: SceneGraph) -> list[ObjectNode]:
@@ -70,7 +69,7 @@ class TargetManager:
                 room = graph.rooms.get(node.room or "")
                 if room is None or room.type == "unknown":
                     return None
-                ok &= self.room_match(room.type, c.value) >= 0.75
+                ok &= self.reasoner.room_match(room.type, c.value) >= 0.75
         self.verdicts[node.id] = bool(ok)
         if not ok:
             node.rejected = True

@@ -94,7 +94,7 @@ class PriorReasoner:
                      {"type": ans.type, "confidence": round(ans.confidence, 3)}, t0)
         return ans
 
-    def _room_match(self, room_type: str, wanted: str) -> float:
+    def room_match(self, room_type: str, wanted: str) -> float:
         """How well an inferred room type meets a goal's room constraint, in [0, 1]."""
         if room_type == wanted:
             return 1.0
@@ -126,7 +126,7 @@ class PriorReasoner:
         score = self.type_weight * type_term + self.object_weight * obj_term + seen
         for c in goal.constraints:
             if c.kind == "room":
-                score += 0.6 * (self._room_match(room.type, c.value) - 0.5)
+                score += 0.6 * (self.room_match(room.type, c.value) - 0.5)
         return score
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:

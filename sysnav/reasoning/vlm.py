@@ -207,6 +207,11 @@ class VLMReasoner:
                                         fallback=True, error=self._scrub(str(exc))))
             return result
 
+    def room_match(self, room_type: str, wanted: str) -> float:
+        """How well a room type meets a room constraint: a word-level question, answered
+        offline by the prior's language model (no call is worth spending on it)."""
+        return self.fallback.room_match(room_type, wanted)
+
     def room_category(self, room: RoomInfo) -> RoomType:
         types = list(self.fallback.room_types)
         return self._decide(
