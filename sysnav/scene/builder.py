@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from sysnav.grid import GridSpec
 from sysnav.perception.instances import ObjectInstance
@@ -106,6 +107,7 @@ class SceneGraphBuilder:
         self._next_room = 0
         self._next_vp = 0
         self.new_rooms: list[str] = []
+        self._room_lookup: tuple[np.ndarray, GridSpec, dict[int, str]] | None = None
 
     def _sync_grid(self, occ: OccupancyMap) -> None:
         if self.grid is not None and occ.grid != self.grid:
@@ -122,6 +124,7 @@ class SceneGraphBuilder:
         g = occ.grid
         free, occupied, top, coarse = _coarsen(occ, self.config.segment_resolution)
         seg = segment_rooms(free, occupied, top, coarse, self.config.rooms)
+        coarse_labels = seg.labels
         f = int(round(coarse.resolution / g.resolution))
         fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1)[:g.rows, :g.cols]
         pad = ((0, g.rows - fine.shape[0]), (0, g.cols - fine.shape[1]))
@@ -152,6 +155,7 @@ class SceneGraphBuilder:
             rooms[rid] = node
             label_to_id[k] = rid
         self.graph.rooms = rooms
+        self._index_rooms(coarse_labels, coarse, label_to_id)
         self.graph.room_edges = {}
         for (a, b), door in seg.doors.items():
             if a in label_to_id and b in label_to_id:
@@ -171,27 +175,26 @@ class SceneGraphBuilder:
         m.flat[flat[(flat >= 0) & (flat < m.size)]] = True
         return m
 
+    def _index_rooms(self, labels: np.ndarray, grid: GridSpec, label_to_id: dict[int, str]
+                     ) -> None:
+        """Every coarse cell's nearest kept room label, computed once per segmentation, so
+        that ``room_at`` is one lookup (objects stand on occupied cells, outside every mask)."""
+        kept = np.isin(labels, np.fromiter(label_to_id, dtype=np.int64))
+        self._room_lookup = None
+        if kept.any():
+            _, (ir, ic) = ndimage.distance_transform_edt(~kept, return_indices=True)
+            self._room_lookup = (labels[ir, ic], grid, label_to_id)
+
     def room_at(self, xy) -> str | None:
         """The room whose mask holds the point, else the room with the nearest mask cell (a
         point on a wall, in a doorway or on furniture belongs to its nearest room)."""
-        g = self.grid
-        if g is None or not self.graph.rooms:
+        if self._room_lookup is None:
             return None
-        r, c = g.to_index(np.asarray(xy, dtype=float))
-        if not g.contains(r, c):
+        nearest, grid, label_to_id = self._room_lookup
+        r, c = grid.to_index(np.asarray(xy, dtype=float))
+        if not grid.contains(r, c):
             return None
-        idx = int(r) * g.cols + int(c)
-        for rid, room in self.graph.rooms.items():
-            if np.any(room.mask == idx):
-                return rid
-        best, best_d = None, np.inf
-        for rid, room in self.graph.rooms.items():
-            rr, cc = np.divmod(room.mask, g.cols)
-            if len(rr):
-                d = float(np.min(np.hypot(rr - r, cc - c)))
-                if d < best_d:
-                    best, best_d = rid, d
-        return best
+        return label_to_id.get(int(nearest[r, c]))
 
     def maybe_add_viewpoint(self, pose: Pose, panorama: Panorama | None, occ: OccupancyMap
                             ) -> ViewpointNode | None:
@@ -235,12 +238,13 @@ class SceneGraphBuilder:
                 if image in by_image:
                     edges.add((by_image[image], inst.id))
         g = self.grid
-        if g is not None:
+        if g is not None and self.graph.objects:
+            ids = list(self.graph.objects)
+            r, c = g.to_index(np.array([self.graph.objects[i].center[:2] for i in ids]))
+            cells = np.where(g.contains(r, c), r * g.cols + c, -1)
             for v in self.graph.viewpoints.values():
-                for o in self.graph.objects.values():
-                    r, c = g.to_index(np.asarray(o.center[:2]))
-                    if g.contains(r, c) and np.any(v.coverage == int(r) * g.cols + int(c)):
-                        edges.add((v.id, o.id))
+                for k in np.flatnonzero(np.isin(cells, v.coverage)):
+                    edges.add((v.id, ids[k]))
         self.graph.viewpoint_objects = edges
 
     def _assign_object_rooms(self) -> None:
