@@ -19,6 +19,7 @@ from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
 from sysnav.types import Pose
 
+from tests.conftest import cached_world
 from tests.worlds import box_room
 
 
@@ -55,7 +56,7 @@ def test_carving_frees_the_cells_along_a_beam():
     assert m.occupied()[r, c]
 
 
-def test_map_grows_and_tracks_a_room(apartments):
+def test_map_grows_and_tracks_a_room():
     body = get_embodiment("wheeled")
     world = box_room(30.0, 6.0)
     sim = Simulator(world, body, SimConfig(panorama=None))
@@ -143,11 +144,11 @@ def test_sim_detector_recall_falls_with_distance():
     assert rates["hard"][0] < near and rates["hard"][1] < far
 
 
-def test_sim_detector_confusions_false_positives_and_confidences(apartments):
+def test_sim_detector_confusions_false_positives_and_confidences():
     body = get_embodiment("wheeled")
     confused = true_dets = fps = views = 0
     conf_true, conf_false = [], []
-    for world in apartments[:8]:
+    for world in (cached_world("apartment", s) for s in range(8)):
         scene = WorldScene(world)
         det = SimDetector(world, scene.mesh, "realistic", seed=3)
         sim = Simulator(scene, body, SimConfig())

@@ -17,6 +17,7 @@ from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Room, Wall, World
 from sysnav.types import Pose
 
+from tests.conftest import cached_world
 from tests.worlds import box_room, two_rooms_world
 
 
@@ -74,8 +75,8 @@ def test_a_viewpoint_is_added_past_d_cover_and_not_before():
     assert vp.image is not None and len(vp.image) < 60_000
 
 
-def test_every_object_node_has_exactly_one_room_edge_and_export_is_valid(apartments):
-    world = apartments[3]
+def test_every_object_node_has_exactly_one_room_edge_and_export_is_valid():
+    world = cached_world("apartment", 3)
     body = get_embodiment("wheeled")
     scene = WorldScene(world)
     sim = Simulator(scene, body)

@@ -16,6 +16,7 @@ from sysnav.sim.truth import geodesic_field, traversability
 from sysnav.sim.world import WorldObject, solid_wall_footprints
 from sysnav.types import Command, DiscreteAction, Pose
 
+from tests.conftest import cached_world
 from tests.worlds import box_room, l_corridor
 
 
@@ -65,8 +66,8 @@ def test_panorama_pixel_at_azimuth_sees_the_object_there():
     assert sim.instance_id(int(pano.instance[v, back_u])) != "obj_0"
 
 
-def test_instance_channel_matches_object_boxes(apartments):
-    world = apartments[0]
+def test_instance_channel_matches_object_boxes():
+    world = cached_world("apartment", 0)
     scene = WorldScene(world)
     sim = Simulator(scene, "wheeled", SimConfig(panorama=PanoramaSpec(512, 256)))
     from sysnav.sim.truth import body_traversability
