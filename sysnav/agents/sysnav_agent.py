@@ -21,6 +21,7 @@ from sysnav.embodiments import Embodiment
 from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer
+from sysnav.planning.frontiers import frontier_clusters
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
 from sysnav.planning.targets import TargetManager, approach_pose
 from sysnav.reasoning.goal import GoalParser
@@ -243,22 +244,11 @@ class SysNavAgent:
         return xy[int(np.argmin(score))]
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
-        """Frontier fallback: the nearest reachable free cell next to unknown space."""
+        """Frontier fallback for space outside every segmented room: the nearest one."""
         occ = self.perception.map
-        free = occ.free()
-        unknown = ~occ.known()
-        frontier = free & ndimage.binary_dilation(unknown) & \
-            (ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution >
-             self.body.radius + 0.1)
-        rr, cc = np.nonzero(frontier)
-        if len(rr) < 5:
-            return None
-        xy = occ.grid.to_world(rr, cc)
-        d = np.linalg.norm(xy - here, axis=1)
-        far = d > 1.0
-        if not far.any():
-            return None
-        return xy[far][int(np.argmin(d[far]))]
+        found = frontier_clusters(occ.grid, occ.free(), occ.blocked(self.body), occ.known(),
+                                  here, self.body.radius)
+        return found[0].goal if found else None
 
     def summary(self) -> dict[str, Any]:
         return {"agent": self.name, "stop_reason": self.stop_reason,

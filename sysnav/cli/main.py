@@ -22,7 +22,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sysnav.cli import episodes_cmd, run_cmd, world_cmd
+    from sysnav.cli import bench_cmd, episodes_cmd, eval_cmd, run_cmd, world_cmd
 
     parser = _Parser(prog="sysnav", description="SysNav object navigation: worlds, simulation, "
                                                 "agents and evaluation.")
@@ -31,6 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     world_cmd.register(sub)
     episodes_cmd.register(sub)
     run_cmd.register(sub)
+    eval_cmd.register(sub)
+    bench_cmd.register(sub)
     return parser
 
 

@@ -102,6 +102,7 @@ class GoalSpec:
     text: str
     kind: str
     targets: tuple[str, ...]
+    category: str = ""
 
 
 def objects_near(a: WorldObject, b: WorldObject) -> bool:
@@ -155,7 +156,8 @@ def goal_candidates(world: World) -> dict[str, list[GoalSpec]]:
         chosen = pool if c is None else [o for o in pool if truth.holds(o, c)]
         if chosen and (kind == "plain" or len(chosen) < len(pool)) and \
                 (kind != "relation" or c.relation == "on" or len(chosen) <= 3):
-            out[kind].append(GoalSpec(text, kind, tuple(sorted(o.id for o in chosen))))
+            out[kind].append(GoalSpec(text, kind, tuple(sorted(o.id for o in chosen)),
+                                      chosen[0].category))
 
     for cat, pool in sorted(truth.by_category.items()):
         add("plain", cat, None, pool)
@@ -194,27 +196,52 @@ class EpisodeMaker:
 
     def make(self, worlds: list[tuple[str, World]], n: int, seed: int,
              difficulties: tuple[str, ...] = DIFFICULTIES,
-             kinds: tuple[str, ...] = GOAL_KINDS, id_prefix: str | None = None) -> list[Episode]:
+             kinds: tuple[str, ...] = GOAL_KINDS, id_prefix: str | None = None,
+             categories: tuple[str, ...] | None = None, balanced: bool = False
+             ) -> list[Episode]:
+        """``n`` episodes, cycling over the worlds; ``categories`` restricts the goal
+        categories (a benchmark's fixed list, e.g. HM3D's six).
+
+        ``balanced`` (what suites use) takes difficulties in turn and, within a world, a goal
+        of a category drawn least so far: otherwise the easy-to-draw cases crowd out medium
+        episodes and rare categories.
+        """
         rng = np.random.default_rng(seed)
         prepared = []
         for ref, world in worlds:
             scene = WorldScene(world)
             starts, start_rooms = self._starts(scene)
-            prepared.append((ref, world, scene, starts, start_rooms, goal_candidates(world)))
+            goals = goal_candidates(world)
+            if categories is not None:
+                goals = {k: [g for g in v if g.category in categories] for k, v in goals.items()}
+            prepared.append((ref, world, scene, starts, start_rooms, goals))
         episodes: list[Episode] = []
-        attempts = 0
+        used: dict[str, int] = {}
+        attempts = fails = shift = 0
         while len(episodes) < n and attempts < n * 40:
             attempts += 1
-            ref, world, scene, starts, start_rooms, goals = prepared[len(episodes) % len(prepared)]
+            if fails >= 8:  # this world cannot give this case: the next world tries
+                shift, fails = shift + 1, 0
+            ref, world, scene, starts, start_rooms, goals = prepared[(len(episodes) + shift) %
+                                                                     len(prepared)]
             kind = str(rng.choice(kinds))
             if not goals.get(kind):
                 continue
-            spec = goals[kind][int(rng.integers(len(goals[kind])))]
-            difficulty = str(rng.choice(difficulties))
+            pool = goals[kind]
+            if balanced and fails < 3:
+                least = min(used.get(g.category, 0) for g in pool)
+                pool = [g for g in pool if used.get(g.category, 0) == least]
+            spec = pool[int(rng.integers(len(pool)))]
+            difficulty = (difficulties[len(episodes) % len(difficulties)] if balanced
+                          else str(rng.choice(difficulties)))
             ep = self._draw_start(rng, ref, world, scene, starts, start_rooms, spec, difficulty,
                                   len(episodes), id_prefix)
-            if ep is not None:
-                episodes.append(ep)
+            if ep is None:
+                fails += 1
+                continue
+            fails = 0
+            episodes.append(ep)
+            used[spec.category] = used.get(spec.category, 0) + 1
         if len(episodes) < n:
             raise RuntimeError(f"could only draw {len(episodes)} of {n} episodes from these "
                                f"worlds")
@@ -255,7 +282,7 @@ class EpisodeMaker:
         return Episode(f"{name}-{k:04d}", ref, (round(float(starts[i, 0]), 3),
                                                  round(float(starts[i, 1]), 3), round(yaw, 4)),
                        spec.text, list(spec.targets), TIME_LIMITS[difficulty], difficulty,
-                       {"goal_kind": spec.kind})
+                       {"goal_kind": spec.kind, "category": spec.category})
 
 
 def make_episodes_file(world_files: list[str | Path], n: int, seed: int, out: str | Path,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 def spl(success: bool, shortest: float, travelled: float) -> float:
     """Success weighted by path length: S * L / max(L, P)."""
@@ -15,3 +17,36 @@ def spt(success: bool, time_s: float, time_limit_s: float) -> float:
     if not success or time_limit_s <= 0:
         return 0.0
     return float(max(0.0, 1.0 - time_s / time_limit_s))
+
+
+def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """SR, SPL, SPT, AT and the counts over a set of result lines."""
+    n = len(results)
+    ok = [r for r in results if r.get("success")]
+    stops: dict[str, int] = {}
+    for r in results:
+        stops[r.get("stop_reason", "error")] = stops.get(r.get("stop_reason", "error"), 0) + 1
+
+    def mean(key: str, rs: list[dict[str, Any]]) -> float | None:
+        return round(sum(float(r.get(key) or 0.0) for r in rs) / len(rs), 4) if rs else None
+
+    return {"episodes": n, "successes": len(ok),
+            "SR": round(len(ok) / n, 4) if n else None, "SPL": mean("spl", results),
+            "SPT": mean("spt", results), "AT": mean("time_s", ok),
+            "reasoner_calls_per_episode": mean("reasoner_calls", results),
+            "reasoner_fallbacks": sum(int(r.get("reasoner_fallbacks") or 0) for r in results),
+            "collisions": sum(int(r.get("collisions") or 0) for r in results),
+            "stop_reasons": dict(sorted(stops.items()))}
+
+
+def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """``summary.json``: the totals, and the same by difficulty and by category."""
+    def by(key: str) -> dict[str, Any]:
+        groups: dict[str, list[dict[str, Any]]] = {}
+        for r in results:
+            groups.setdefault(str(r.get(key) or "unknown"), []).append(r)
+        return {k: aggregate(v) for k, v in sorted(groups.items())}
+
+    agents = sorted({str(r.get("agent")) for r in results})
+    return {"format": "sysnav-summary/1", "agents": agents, **aggregate(results),
+            "by_difficulty": by("difficulty"), "by_category": by("category")}

@@ -1,0 +1,198 @@
+"""``sysnav eval``: many episodes, isolated in workers, every result kept the moment it ends.
+
+Writes into ``--out``: ``run.json`` (what was evaluated, with which settings), one line per
+episode in ``results.jsonl``, and, at the end (also after Ctrl-C), ``summary.json`` and
+``report.md`` with its plots and pictures of failed episodes. ``--resume`` skips the
+episodes already in ``results.jsonl``; the settings must match the run being resumed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sysnav.errors import SysNavInputError
+
+RUN_FORMAT = "sysnav-eval-run/1"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from sysnav.agents.registry import AGENTS
+    from sysnav.embodiments import EMBODIMENTS
+    from sysnav.eval.job import DETECTOR_PRESETS, REASONERS
+    from sysnav.eval.suites import SUITES
+
+    p = sub.add_parser("eval", help="evaluate an agent over an episodes file or a suite")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--episodes", metavar="FILE", help="a sysnav-episodes/1 file")
+    src.add_argument("--suite", choices=sorted(SUITES), help="a named, generated suite")
+    p.add_argument("--agent", default="sysnav", choices=list(AGENTS))
+    p.add_argument("--reasoner", default="prior", choices=list(REASONERS))
+    p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
+    p.add_argument("--embodiment", default="wheeled",
+                   choices=[k for k in EMBODIMENTS if k != "habitat"])
+    p.add_argument("--room-vocabulary", choices=["home", "building", "any"], default=None,
+                   help="room types the offline reasoner names (default: the suite's, else any)")
+    p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--executor", default="local", choices=["local", "ray"])
+    p.add_argument("--out", default=None, help="output folder (default: runs/eval-NAME-AGENT)")
+    p.add_argument("--resume", action="store_true", help="skip episodes already finished")
+    p.add_argument("--limit", type=int, default=None, help="only the first N episodes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episode-timeout", type=float, default=1800.0,
+                   help="wall-clock seconds before an episode's worker is killed")
+    p.add_argument("--no-pictures", action="store_true",
+                   help="do not draw failed episodes for the report")
+    p.add_argument("--vlm-base-url", default=None)
+    p.add_argument("--vlm-model", default=None)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(handler=_eval)
+
+
+def _check_run(path: Path, record: dict[str, Any], resume: bool) -> None:
+    if not path.exists():
+        path.write_text(json.dumps(record, indent=1) + "\n")
+        return
+    try:
+        old = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SysNavInputError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if old.get("format") != RUN_FORMAT:
+        raise SysNavInputError(f"{path}: expected format {RUN_FORMAT!r}, "
+                               f"got {old.get('format')!r}")
+    if not resume:
+        raise SysNavInputError(f"{path.parent} holds an earlier run; pass --resume or "
+                               f"choose another --out")
+    for key in ("source", "settings"):
+        if old.get(key) != record.get(key):
+            raise SysNavInputError(f"--resume: {key} differ from the run in {path.parent} "
+                                   f"({old.get(key)} vs {record.get(key)})")
+
+
+class _Progress:
+    """One status line on stderr: done/total, running SR and SPL, errors, ETA."""
+
+    def __init__(self, total: int, already: int, quiet: bool) -> None:
+        self.total, self.done, self.quiet = total, already, quiet
+        self.new = 0
+        self.ok = 0
+        self.spl = 0.0
+        self.errors = 0
+        self.t0 = time.monotonic()
+
+    def __call__(self, r: dict[str, Any]) -> None:
+        self.done += 1
+        self.new += 1
+        self.ok += bool(r.get("success"))
+        self.spl += float(r.get("spl") or 0.0)
+        self.errors += r.get("stop_reason") == "error"
+        if self.quiet:
+            return
+        el = time.monotonic() - self.t0
+        left = (self.total - self.done) * el / self.new
+        width = 24
+        fill = int(width * self.done / max(self.total, 1))
+        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} "
+                         f"SR {self.ok / self.new:.2f} SPL {self.spl / self.new:.2f} "
+                         f"errors {self.errors}  elapsed {_hms(el)} eta {_hms(left)} ")
+        sys.stderr.flush()
+
+
+def _hms(s: float) -> str:
+    s = int(s)
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from sysnav.eval.episodes import load_episodes
+    from sysnav.eval.executors import make_executor
+    from sysnav.eval.job import EvalJob, EvalSettings
+    from sysnav.eval.metrics import summarise
+    from sysnav.eval.report import write_report
+    from sysnav.eval.results import ResultsLog
+    from sysnav.eval.suites import get_suite, materialise
+
+    if args.limit is not None and args.limit <= 0:
+        raise SysNavInputError(f"--limit must be positive, got {args.limit}")
+    if args.workers < 1:
+        raise SysNavInputError(f"--workers must be at least 1, got {args.workers}")
+    if args.suite:
+        suite = get_suite(args.suite)
+        if not args.quiet:
+            print(f"suite {suite.key}: {suite.description}", file=sys.stderr)
+        path = materialise(suite)
+        source, vocabulary = suite.key, suite.room_vocabulary
+    else:
+        path = Path(args.episodes)
+        source, vocabulary = str(path.resolve()), "any"
+    episodes = load_episodes(path)
+    if args.limit:
+        episodes = episodes[:args.limit]
+    out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{args.agent}")
+    settings = EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment,
+                            args.room_vocabulary or vocabulary, not args.no_early_stop,
+                            args.seed, not args.no_pictures, args.vlm_base_url, args.vlm_model)
+    if args.reasoner == "vlm":
+        from sysnav.reasoning.vlm import VLMConfig
+        try:
+            VLMConfig.from_env(args.vlm_base_url, args.vlm_model)
+        except ValueError as exc:
+            raise SysNavInputError(str(exc)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
+                                  "episodes_file": str(Path(path).resolve()),
+                                  "settings": settings.to_dict()}, args.resume)
+    log = ResultsLog(out / "results.jsonl", args.resume)
+    base = Path(path).resolve().parent
+    texts: dict[Path, str] = {}
+    jobs = []
+    for index, ep in enumerate(episodes):
+        if ep.id in log.done:
+            continue
+        wp = ep.world_path(base)
+        if wp not in texts:
+            try:
+                texts[wp] = wp.read_text(encoding="utf-8")
+            except OSError as exc:
+                raise SysNavInputError(f"episode {ep.id}: world {wp}: {exc.strerror}") \
+                    from None
+        jobs.append(EvalJob(index, ep, texts[wp], settings, str(out)))
+    ids = {e.id for e in episodes}
+    already = len(ids & log.done)
+    if not args.quiet:
+        print(f"{len(episodes)} episodes ({already} already done), agent {args.agent}, "
+              f"{args.workers} worker(s), executor {args.executor} -> {out}/", file=sys.stderr)
+    progress = _Progress(len(episodes), already, args.quiet)
+
+    def on_result(r: dict[str, Any]) -> None:
+        log.append(r)
+        progress(r)
+
+    executor = make_executor(args.executor, args.workers, args.episode_timeout)
+    interrupted = False
+    try:
+        executor.run(jobs, on_result)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        log.close()
+        if not args.quiet:
+            sys.stderr.write("\n")
+    results = [r for r in log.results if r["id"] in ids]
+    summary = summarise(results)
+    summary["source"] = source
+    summary["complete"] = len(results) == len(episodes)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    report = write_report(out, summary, results, settings.to_dict(), source)
+    print(f"{len(results)}/{len(episodes)} episodes: SR {summary['SR']} SPL {summary['SPL']} "
+          f"SPT {summary['SPT']} AT {summary['AT']} reasoner calls/ep "
+          f"{summary['reasoner_calls_per_episode']} -> {report}")
+    if interrupted:
+        print(f"interrupted; `--resume` with the same options continues", file=sys.stderr)
+        return 130
+    return 0

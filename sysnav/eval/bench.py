@@ -1,0 +1,167 @@
+"""``sysnav bench``: per-module timings on a fixed scenario, against DESIGN.md section 8.
+
+Two scenarios, each in its own process pinned to one core (so that the peak memory is the
+scenario's own and the timings are single-core): the SysNav agent on the demo apartment's
+episode, and on an episode across a 40-room building. Module times are taken by wrapping the
+modules' methods on the live agent, so the figures are those of the real code path; the
+simulator's real-time factor is measured alone (no agent), as the budget defines it.
+"""
+
+from __future__ import annotations
+
+import functools
+import multiprocessing as mp
+import os
+import resource
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+BUDGETS = {"agent_step_ms": 20.0, "panorama_update_ms": 100.0, "map_update_ms": 10.0,
+           "graph_update_ms": 100.0, "local_planner_ms": 5.0, "exploration_plan_ms": None,
+           "building_step_ratio": 2.0, "peak_memory_mb": 1024.0, "sim_realtime_factor": 10.0}
+SIM_SECONDS = 60.0
+
+
+def _pin() -> None:
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    import torch
+    torch.set_num_threads(1)
+
+
+def _wrap(obj: Any, attr: str, store: list[float]) -> None:
+    """Time every call of ``obj.attr`` into ``store`` (ms)."""
+    inner: Callable = getattr(obj, attr)
+
+    @functools.wraps(inner)
+    def timed(*a, **kw):
+        t = time.perf_counter()
+        try:
+            return inner(*a, **kw)
+        finally:
+            store.append((time.perf_counter() - t) * 1000)
+
+    setattr(obj, attr, timed)
+
+
+def _scenario(kind: str) -> dict[str, list[float]]:
+    from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+    from sysnav.cli.run_cmd import DEMO_SEED
+    from sysnav.embodiments import get_embodiment
+    from sysnav.eval.episodes import EpisodeMaker
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.goal import GoalParser
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.sim.generator import generate_world
+    from sysnav.sim.sim_detector import SimDetector
+    from sysnav.sim.simulator import Simulator, WorldScene
+    from sysnav.types import Pose
+
+    _pin()
+    if kind == "apartment":
+        world = generate_world("apartment", DEMO_SEED, 7)
+        ep = EpisodeMaker("wheeled").make([("w", world)], 3, DEMO_SEED, difficulties=("hard",),
+                                          kinds=("plain",))[2]
+        vocab = "home"
+    else:
+        world = generate_world("building", 5, 40)
+        ep = EpisodeMaker("wheeled").make([("w", world)], 1, 5, difficulties=("hard",),
+                                          kinds=("plain",))[0]
+        vocab = "building"
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body, seed=0)
+    reasoner = PriorReasoner(shared_encoder(), rooms=vocab)
+    agent = SysNavAgent(body, SimDetector(world, scene.mesh, "realistic", seed=0), reasoner,
+                        AgentConfig(seed=0))
+    obs = sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
+    agent.reset(GoalParser(shared_encoder()).parse(ep.goal))
+    t: dict[str, list[float]] = {k: [] for k in ("graph", "local", "explore", "pano", "step")}
+    _wrap(agent.builder, "update_rooms", t["graph"])
+    _wrap(agent.nav.local, "plan", t["local"])
+    _wrap(agent.explorer, "plan", t["explore"])
+    while sim.t < SIM_SECONDS:
+        pano = obs.panorama is not None
+        t0 = time.perf_counter()
+        cmd = agent.act(obs)
+        (t["pano"] if pano else t["step"]).append((time.perf_counter() - t0) * 1000)
+        if cmd.stop:
+            break
+        obs = sim.step(cmd)
+    t["agent"] = list(agent.log.step_ms)
+    t["map"] = list(agent.perception.timings.map_ms)
+    t["peak_mb"] = [resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0]
+    return t
+
+
+def _sim_factor() -> list[float]:
+    from sysnav.cli.run_cmd import DEMO_SEED
+    from sysnav.eval.episodes import EpisodeMaker
+    from sysnav.sim.generator import generate_world
+    from sysnav.sim.simulator import Simulator
+    from sysnav.types import Command, Pose
+
+    _pin()
+    world = generate_world("apartment", DEMO_SEED, 7)
+    ep = EpisodeMaker("wheeled").make([("w", world)], 1, DEMO_SEED, kinds=("plain",))[0]
+    sim = Simulator(world, "wheeled")
+    sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
+    t0 = time.perf_counter()
+    for i in range(300):
+        sim.step(Command(vx=0.6, wz=0.8 if (i // 25) % 2 else -0.8))
+    return [sim.t / (time.perf_counter() - t0)]
+
+
+def _stats(xs: list[float]) -> dict[str, float]:
+    a = np.asarray(xs, dtype=float)
+    if not len(a):
+        return {"mean": float("nan"), "p95": float("nan"), "n": 0}
+    return {"mean": round(float(a.mean()), 2), "p95": round(float(np.percentile(a, 95)), 2),
+            "n": int(len(a))}
+
+
+def run_bench() -> dict[str, Any]:
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(1, maxtasksperchild=1) as pool:
+        apt = pool.apply(_scenario, ("apartment",))
+    with ctx.Pool(1, maxtasksperchild=1) as pool:
+        bld = pool.apply(_scenario, ("building",))
+    with ctx.Pool(1, maxtasksperchild=1) as pool:
+        factor = pool.apply(_sim_factor)[0]
+    out: dict[str, Any] = {
+        "agent_step_ms": _stats(apt["agent"]),
+        "panorama_update_ms": _stats(apt["pano"]),
+        "map_update_ms": _stats(apt["map"]),
+        "graph_update_ms": _stats(apt["graph"]),
+        "local_planner_ms": _stats(apt["local"]),
+        "exploration_plan_ms": _stats(apt["explore"]),
+        "building_step_ratio": round(float(np.mean(bld["agent"]) / np.mean(apt["agent"])), 2),
+        "peak_memory_mb": round(bld["peak_mb"][0], 1),
+        "sim_realtime_factor": round(factor, 1),
+        "building": {"agent_step_ms": _stats(bld["agent"]),
+                     "panorama_update_ms": _stats(bld["pano"]),
+                     "graph_update_ms": _stats(bld["graph"])},
+        "scenario": {"apartment": "demo apartment (seed 11, 7 rooms), its hard episode",
+                     "building": "40-room building (seed 5), a hard episode",
+                     "simulated_s": SIM_SECONDS, "cores": 1},
+        "budgets": BUDGETS,
+    }
+    return out
+
+
+def format_table(res: dict[str, Any]) -> str:
+    rows = [f"{'measure':24s} {'mean':>9s} {'p95':>9s} {'budget':>9s}  ok"]
+    for key, budget in BUDGETS.items():
+        v = res[key]
+        mean, p95 = (v["mean"], v["p95"]) if isinstance(v, dict) else (v, None)
+        if budget is None:
+            ok = ""
+        elif key == "sim_realtime_factor":
+            ok = "yes" if mean >= budget else "NO"
+        else:
+            ok = "yes" if mean <= budget else "NO"
+        rows.append(f"{key:24s} {mean:9.2f} {'' if p95 is None else f'{p95:9.2f}':>9s} "
+                    f"{'-' if budget is None else f'{budget:9.1f}':>9s}  {ok}")
+    return "\n".join(rows)

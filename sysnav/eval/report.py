@@ -1,0 +1,83 @@
+"""``report.md``: the evaluation as a reader wants it: totals, SR and SPL by difficulty and by
+category (tables and bar charts), stop reasons, and pictures of the failed episodes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+MAX_PICTURES = 24
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
+    lines = [f"| {name} | episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep |",
+             "|---|---|---|---|---|---|---|"]
+    for k, g in groups.items():
+        lines.append(f"| {k} | {g['episodes']} | {_fmt(g['SR'])} | {_fmt(g['SPL'])} | "
+                     f"{_fmt(g['SPT'])} | {_fmt(g['AT'])} | "
+                     f"{_fmt(g['reasoner_calls_per_episode'])} |")
+    return lines
+
+
+def _bars(groups: dict[str, dict[str, Any]], path: Path, title: str) -> None:
+    names = list(groups)
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.45 * len(names) + 2), 3.2), dpi=100)
+    x = range(len(names))
+    ax.bar([i - 0.2 for i in x], [groups[n]["SR"] or 0 for n in names], 0.4, label="SR")
+    ax.bar([i + 0.2 for i in x], [groups[n]["SPL"] or 0 for n in names], 0.4, label="SPL")
+    ax.set_xticks(list(x), names, rotation=45 if len(names) > 4 else 0, ha="right"
+                  if len(names) > 4 else "center", fontsize=8)
+    ax.set_ylim(0, 1)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any]],
+                 settings: dict[str, Any], source: str) -> Path:
+    out = Path(out)
+    _bars(summary["by_difficulty"], out / "by_difficulty.png", "SR and SPL by difficulty")
+    _bars(summary["by_category"], out / "by_category.png", "SR and SPL by category")
+    lines = [f"# Evaluation: {', '.join(summary['agents'])} on {source}", "",
+             "Settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()
+                                      if v is not None and not k.startswith("vlm")), "",
+             "| episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep | collisions |",
+             "|---|---|---|---|---|---|---|",
+             f"| {summary['episodes']} | {_fmt(summary['SR'])} | {_fmt(summary['SPL'])} | "
+             f"{_fmt(summary['SPT'])} | {_fmt(summary['AT'])} | "
+             f"{_fmt(summary['reasoner_calls_per_episode'])} | {summary['collisions']} |", "",
+             "Stop reasons: " + ", ".join(f"{k} {v}" for k, v in
+                                          summary["stop_reasons"].items()), "",
+             "## By difficulty", "", *_table(summary["by_difficulty"], "difficulty"), "",
+             "![SR and SPL by difficulty](by_difficulty.png)", "",
+             "## By category", "", *_table(summary["by_category"], "category"), "",
+             "![SR and SPL by category](by_category.png)", ""]
+    failed = sorted((r for r in results if not r.get("success")), key=lambda r: r["id"])
+    lines += [f"## Failed episodes ({len(failed)})", "",
+              "| id | goal | difficulty | stop reason | time (s) | note |", "|---|---|---|---|---|---|"]
+    for r in failed:
+        note = (r.get("error") or "").splitlines()[0][:80] if r.get("error") else ""
+        lines.append(f"| {r['id']} | {r.get('goal', '')} | {r.get('difficulty') or '-'} | "
+                     f"{r.get('stop_reason')} | {_fmt(r.get('time_s'))} | {note} |")
+    pictures = [r for r in failed if r.get("picture") and (out / r["picture"]).exists()]
+    if pictures:
+        lines += ["", f"Pictures of the first {min(len(pictures), MAX_PICTURES)}:", ""]
+        lines += [f"![{r['id']}]({r['picture']})" for r in pictures[:MAX_PICTURES]]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,102 @@
+"""Named, versioned evaluation suites, generated from seeds (``sysnav eval --suite NAME``).
+
+A suite is a recipe: which worlds (kind, count, seeds), which goals (categories, goal kinds,
+difficulties) and how many episodes. Materialising it writes the worlds and one
+``sysnav-episodes/1`` file into a cache folder named ``NAME-vVERSION``; the same version gives
+the same files on every machine, and any change to a recipe bumps its version, so published
+numbers always name exactly what they were measured on.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from sysnav.errors import SysNavInputError
+from sysnav.eval.episodes import DIFFICULTIES, EpisodeMaker, load_episodes, save_episodes
+from sysnav.sim.generator import generate_world
+from sysnav.sim.generator.catalog import HM3D_CATEGORIES, MP3D_CATEGORIES
+from sysnav.sim.world_io import save_world
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    version: int
+    description: str
+    world_kind: str
+    worlds: int
+    world_seed: int
+    episodes: int
+    episode_seed: int
+    categories: tuple[str, ...] | None = None
+    kinds: tuple[str, ...] = ("plain",)
+    difficulties: tuple[str, ...] = DIFFICULTIES
+    room_vocabulary: str = "home"
+    embodiment: str = "wheeled"
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}-v{self.version}"
+
+
+SUITES: dict[str, Suite] = {s.name: s for s in [
+    Suite("apartment-6", 1, "HM3D's six ObjectNav categories in 50 generated apartments",
+          "apartment", 50, 60000, 100, 61, HM3D_CATEGORIES),
+    Suite("house-21", 1, "MP3D's 21 ObjectNav categories in 50 generated apartments",
+          "apartment", 50, 62000, 100, 63, MP3D_CATEGORIES),
+    Suite("open-vocab", 1, "every category the generator places (53) in 50 apartments",
+          "apartment", 50, 64000, 100, 65),
+    Suite("constraints", 1, "attribute, relation and room goals in 50 apartments",
+          "apartment", 50, 66000, 100, 67, kinds=("attribute", "relation", "room")),
+    Suite("building", 1, "plain goals in 10 corridor buildings of 20 to 60 rooms",
+          "building", 10, 68000, 50, 69, room_vocabulary="building"),
+]}
+
+
+def cache_root() -> Path:
+    env = os.environ.get("SYSNAV_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "sysnav"
+
+
+def get_suite(name: str) -> Suite:
+    if name not in SUITES:
+        raise SysNavInputError(f"unknown suite {name!r}; choose from {', '.join(SUITES)}")
+    return SUITES[name]
+
+
+def materialise(suite: Suite, root: Path | None = None) -> Path:
+    """The suite's episodes file, generating worlds and episodes on first use.
+
+    Files are written into a temporary folder and renamed into place, so an interrupted
+    generation never leaves a half-made suite behind.
+    """
+    folder = (root or cache_root()) / "suites" / suite.key
+    episodes = folder / "episodes.json"
+    if episodes.exists():
+        return episodes
+    tmp = folder.with_name(folder.name + f".tmp{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    (tmp / "worlds").mkdir(parents=True)
+    worlds = []
+    for k in range(suite.worlds):
+        seed = suite.world_seed + k
+        world = generate_world(suite.world_kind, seed)
+        ref = f"worlds/{suite.world_kind}-{seed}.json"
+        save_world(world, tmp / ref)
+        worlds.append((ref, world))
+    eps = EpisodeMaker(suite.embodiment).make(worlds, suite.episodes, suite.episode_seed,
+                                              suite.difficulties, suite.kinds, suite.name,
+                                              suite.categories, balanced=True)
+    save_episodes(eps, tmp / "episodes.json")
+    (tmp / "suite.json").write_text(json.dumps(asdict(suite), indent=1) + "\n")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        tmp.rename(folder)
+    except OSError:  # another process made it first
+        shutil.rmtree(tmp, ignore_errors=True)
+    load_episodes(episodes)
+    return episodes

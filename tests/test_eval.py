@@ -1,0 +1,192 @@
+"""``sysnav eval``: results kept line by line, resume after a SIGKILL, suites, executors,
+baselines. Episodes are short (a few simulated seconds) so that the runs are quick; what is
+checked is the bookkeeping, not the agent's success."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sysnav.eval.episodes import EpisodeMaker, load_episodes, save_episodes
+from sysnav.eval.executors import LocalExecutor
+from sysnav.eval.job import EvalJob, EvalSettings
+from sysnav.eval.results import ResultsLog, read_results
+from sysnav.eval.suites import SUITES, Suite, materialise
+from sysnav.grid import GridSpec
+from sysnav.planning.frontiers import frontier_clusters
+from sysnav.sim.world_io import save_world
+
+from tests.conftest import cached_world
+
+VOLATILE = {"wall_time_s", "picture"}
+
+
+def sysnav(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, HF_HUB_OFFLINE="1", SYSNAV_VLM_API_KEY="")
+    return subprocess.run([sys.executable, "-m", "sysnav.cli.main", *args], capture_output=True,
+                          text=True, timeout=600, env=env)
+
+
+def short_episodes(tmp: Path, n: int, limit: float = 8.0) -> Path:
+    world = cached_world("apartment", 3, 4)
+    save_world(world, tmp / "w.json")
+    eps = EpisodeMaker("wheeled").make([("w.json", world)], n, 5, kinds=("plain",))
+    for e in eps:
+        e.time_limit_s = limit
+    save_episodes(eps, tmp / "eps.json")
+    return tmp / "eps.json"
+
+
+def lines(path: Path) -> list[dict]:
+    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
+
+
+def stable(rs: list[dict]) -> dict[str, dict]:
+    return {r["id"]: {k: v for k, v in r.items() if k not in VOLATILE} for r in rs}
+
+
+def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
+    eps = short_episodes(tmp_path, 3)
+    out = tmp_path / "out"
+    res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out), "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    rs = lines(out / "results.jsonl")
+    assert sorted(r["id"] for r in rs) == sorted(e.id for e in load_episodes(eps))
+    for r in rs:
+        assert r["agent"] == "sysnav" and r["stop_reason"] != "error", r
+        assert {"success", "spl", "spt", "time_s", "path_length_m", "shortest_path_m",
+                "reasoner_calls", "reasoner_fallbacks", "collisions", "steps"} <= set(r)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == 3 and summary["complete"] is True
+    assert set(summary["by_difficulty"]) <= {"easy", "medium", "hard"}
+    report = (out / "report.md").read_text()
+    assert "## By category" in report and (out / "by_category.png").exists()
+
+    again = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--quiet")
+    assert again.returncode == 2 and "--resume" in again.stderr
+    assert len(again.stderr.strip().splitlines()) == 1
+    assert len(lines(out / "results.jsonl")) == 3
+    resumed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet")
+    assert resumed.returncode == 0 and len(lines(out / "results.jsonl")) == 3
+    other = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume",
+                   "--agent", "frontier", "--quiet")
+    assert other.returncode == 2 and "settings differ" in other.stderr
+    for bad in (["--suite", "nope"], ["--episodes", str(tmp_path / "missing.json")],
+                ["--episodes", str(eps), "--limit", "0"],
+                ["--episodes", str(eps), "--executor", "spark"]):
+        r = sysnav("eval", *bad, "--out", str(tmp_path / "bad"))
+        assert r.returncode == 2 and "Traceback" not in r.stderr, (bad, r.stderr)
+
+
+def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
+    eps = short_episodes(tmp_path, 6, limit=10.0)
+    out = tmp_path / "out"
+    env = dict(os.environ, HF_HUB_OFFLINE="1")
+    proc = subprocess.Popen([sys.executable, "-m", "sysnav.cli.main", "eval", "--episodes",
+                             str(eps), "--workers", "2", "--out", str(out), "--quiet"],
+                            env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    results = out / "results.jsonl"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if results.exists() and len(results.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = read_results(results)
+    assert 2 <= len(before) < 6, "the kill must land midway"
+    res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out),
+                 "--resume", "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    after = lines(results)
+    ids = [r["id"] for r in after]
+    assert len(ids) == len(set(ids)) == 6
+    assert stable(after)[before[0]["id"]] == stable(before)[before[0]["id"]]
+
+    episodes = load_episodes(eps)
+    world = (tmp_path / "w.json").read_text()
+    jobs = [EvalJob(i, e, world, EvalSettings(pictures=False)) for i, e in enumerate(episodes)]
+    fresh: list[dict] = []
+    LocalExecutor(1).run(jobs, fresh.append)
+    assert stable(fresh) == stable(after), "one worker and two, killed and resumed, agree"
+
+
+def test_results_log_cuts_a_partial_last_line(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text('{"id": "a", "success": true}\n{"id": "b", "succ')
+    assert [r["id"] for r in read_results(path)] == ["a"]
+    log = ResultsLog(path, resume=True)
+    assert log.done == {"a"}
+    log.append({"id": "b", "success": False})
+    log.append({"id": "b", "success": False})
+    log.close()
+    assert [r["id"] for r in lines(path)] == ["a", "b"]
+
+
+def test_ray_executor_gives_the_local_results(tmp_path):
+    pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'sysnav[ray]'")
+    from sysnav.eval.executors import RayExecutor
+
+    eps = load_episodes(short_episodes(tmp_path, 10, limit=6.0))
+    world = (tmp_path / "w.json").read_text()
+    jobs = [EvalJob(i, e, world, EvalSettings(pictures=False)) for i, e in enumerate(eps)]
+    local: list[dict] = []
+    LocalExecutor(2).run(jobs, local.append)
+    remote: list[dict] = []
+    RayExecutor(2).run(jobs, remote.append)
+    assert len(remote) == 10 and stable(remote) == stable(local)
+
+
+def test_worker_death_is_recorded_and_the_run_goes_on(tmp_path):
+    eps = load_episodes(short_episodes(tmp_path, 2, limit=4.0))
+    world = (tmp_path / "w.json").read_text()
+    st = EvalSettings(pictures=False)
+    jobs = [EvalJob(0, eps[0], world, st), EvalJob(1, eps[1], world, st)]
+    got: list[dict] = []
+    LocalExecutor(1, episode_timeout_s=0.5).run(jobs, got.append)
+    assert [r["stop_reason"] for r in got] == ["error", "error"]
+    assert all("wall-clock" in r["error"] for r in got)
+
+
+def test_suites_are_deterministic_and_keep_their_recipe(tmp_path):
+    assert {"apartment-6", "house-21", "open-vocab", "constraints", "building"} <= set(SUITES)
+    small = replace(SUITES["apartment-6"], name="tiny", worlds=2, episodes=6)
+    a = materialise(small, tmp_path / "a")
+    b = materialise(small, tmp_path / "b")
+    assert a.read_bytes() == b.read_bytes()
+    eps = load_episodes(a)
+    assert len(eps) == 6 and len({e.id for e in eps}) == 6
+    assert {e.extra["category"] for e in eps} <= set(small.categories)
+    assert sorted(e.difficulty for e in eps) == ["easy"] * 2 + ["hard"] * 2 + ["medium"] * 2
+    for e in eps:
+        assert e.world_path(a.parent).exists()
+    assert isinstance(small, Suite) and a.parent.name == "tiny-v1"
+
+
+def test_frontiers_are_ordered_by_path_length_not_straight_line():
+    grid = GridSpec(0.0, 0.0, 0.1, 60, 60)
+    known = np.zeros(grid.shape, dtype=bool)
+    known[5:55, 5:55] = True
+    blocked = np.zeros(grid.shape, dtype=bool)
+    blocked[5:55, 5:7] = blocked[5:55, 53:55] = blocked[5:7, 5:55] = blocked[53:55, 5:55] = True
+    blocked[5:45, 29:31] = True
+    blocked[5:9, 40:48] = False
+    blocked[53:55, 10:18] = False
+    free = known & ~blocked
+    robot = np.array([2.5, 1.5])
+    fronts = frontier_clusters(grid, free, blocked, known, robot, 0.2)
+    assert len(fronts) == 2
+    near, far = fronts
+    assert near.goal[1] > 4.0 and far.goal[1] < 1.5
+    assert np.linalg.norm(far.goal - robot) < np.linalg.norm(near.goal - robot)
+    assert near.distance < far.distance
