@@ -12,6 +12,8 @@ Neither asks the reasoner about rooms: there is no room layer in their decisions
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
@@ -30,9 +32,7 @@ class FrontierAgent(SysNavAgent):
 
     def __init__(self, body: Embodiment, detector: Detector, reasoner: Reasoner,
                  config: AgentConfig = AgentConfig()) -> None:
-        super().__init__(body, detector, reasoner, AgentConfig(
-            early_stop=False, graph_period=config.graph_period, plan_period=config.plan_period,
-            d_cover=config.d_cover, warmup=config.warmup, seed=config.seed))
+        super().__init__(body, detector, reasoner, replace(config, early_stop=False))
         self._goal_frontier: np.ndarray | None = None
 
     def _type_rooms(self) -> None:

@@ -21,7 +21,6 @@ from sysnav.embodiments import Embodiment
 from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer
-from sysnav.planning.frontiers import frontier_clusters
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
 from sysnav.planning.targets import TargetManager, approach_pose
 from sysnav.reasoning.goal import GoalParser
@@ -34,6 +33,7 @@ from sysnav.types import Command, Goal, Observation
 class AgentConfig:
     early_stop: bool = True
     graph_period: float = 1.0
+    rooms_period: float = 1.0
     plan_period: float = 2.0
     d_cover: float = 3.0
     warmup: float = 3.0
@@ -77,6 +77,7 @@ class SysNavAgent:
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._graph_at = -1e9
+        self._rooms_at = -1e9
         self._plan_at = -1e9
         self._typed: dict[str, int] = {}
         self.trajectory: list[tuple[float, float]] = []
@@ -124,7 +125,10 @@ class SysNavAgent:
             self.log.panorama_ms.append((time.perf_counter() - tp) * 1000)
         if obs.t - self._graph_at >= self.config.graph_period:
             self._graph_at = obs.t
-            new = self.builder.update_rooms(occ, obs.t)
+            new: list[str] = []
+            if obs.t - self._rooms_at >= self.config.rooms_period:
+                self._rooms_at = obs.t
+                new = self.builder.update_rooms(occ, obs.t)
             self.builder.update_objects(self.perception.fusion.confirmed())
             self._type_rooms()
             g = self.builder.graph
@@ -244,11 +248,22 @@ class SysNavAgent:
         return xy[int(np.argmin(score))]
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
-        """Frontier fallback for space outside every segmented room: the nearest one."""
+        """Frontier fallback: the nearest reachable free cell next to unknown space."""
         occ = self.perception.map
-        found = frontier_clusters(occ.grid, occ.free(), occ.blocked(self.body), occ.known(),
-                                  here, self.body.radius)
-        return found[0].goal if found else None
+        free = occ.free()
+        unknown = ~occ.known()
+        frontier = free & ndimage.binary_dilation(unknown) & \
+            (ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution >
+             self.body.radius + 0.1)
+        rr, cc = np.nonzero(frontier)
+        if len(rr) < 5:
+            return None
+        xy = occ.grid.to_world(rr, cc)
+        d = np.linalg.norm(xy - here, axis=1)
+        far = d > 1.0
+        if not far.any():
+            return None
+        return xy[far][int(np.argmin(d[far]))]
 
     def summary(self) -> dict[str, Any]:
         return {"agent": self.name, "stop_reason": self.stop_reason,

@@ -10,6 +10,7 @@ straighter paths and clearance, and reports none when every path is blocked.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -39,53 +40,73 @@ class LocalPlan:
     index: int
 
 
+@dataclass(frozen=True)
+class _Primitives:
+    paths: np.ndarray
+    curvature: np.ndarray
+    s: np.ndarray
+    half: float
+    side: int
+    table: sparse.csr_matrix
+    n: int
+
+
+@functools.lru_cache(maxsize=16)
+def _primitives(holonomic: bool, radius: float, cfg: LocalPlannerConfig) -> _Primitives:
+    """The path set and its swept-cell table: seconds to build, so built once per body shape
+    and shared by every planner (an evaluation makes one per episode)."""
+    n = int(round(cfg.length / cfg.step))
+    s = np.arange(1, n + 1) * cfg.step
+    paths, curv = [], []
+    for k in range(cfg.headings):
+        h = -math.pi + 2 * math.pi * k / cfg.headings
+        if not holonomic and abs(h) > cfg.forward_cone:
+            continue
+        for kappa in cfg.curvatures:
+            if abs(kappa) < 1e-9:
+                x, y = s * math.cos(h), s * math.sin(h)
+            else:
+                th = h + kappa * s
+                x = (np.sin(th) - math.sin(h)) / kappa
+                y = (math.cos(h) - np.cos(th)) / kappa
+            paths.append(np.stack([x, y], axis=1))
+            curv.append(abs(kappa))
+    all_paths = np.asarray(paths)
+    half = cfg.length + radius + cfg.margin + cfg.cell
+    side = int(math.ceil(2 * half / cfg.cell))
+    reach = radius + cfg.margin
+    rows, cols, data = [], [], []
+    r = int(math.ceil(reach / cfg.cell))
+    off = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
+    for p, path in enumerate(all_paths):
+        first: dict[int, int] = {}
+        ci = np.floor((path + half) / cfg.cell).astype(int)
+        for k, (a, b) in enumerate(ci):
+            cand = off + (a, b)
+            centres = (cand + 0.5) * cfg.cell - half
+            near = np.linalg.norm(centres - path[k], axis=1) <= reach
+            for ca, cb in cand[near]:
+                if 0 <= ca < side and 0 <= cb < side:
+                    first.setdefault(int(cb) * side + int(ca), k)
+        for cell, k in first.items():
+            rows.append(p)
+            cols.append(cell)
+            data.append(n - k)
+    table = sparse.csr_matrix((np.asarray(data, dtype=np.float32), (rows, cols)),
+                              shape=(len(all_paths), side * side))
+    curvature = np.asarray(curv)
+    for arr in (all_paths, curvature, s):
+        arr.flags.writeable = False
+    return _Primitives(all_paths, curvature, s, half, side, table, n)
+
+
 class LocalPlanner:
     def __init__(self, body: Embodiment, cfg: LocalPlannerConfig = LocalPlannerConfig()) -> None:
         self.body = body
         self.cfg = cfg
-        n = int(round(cfg.length / cfg.step))
-        s = np.arange(1, n + 1) * cfg.step
-        paths, curv = [], []
-        omni = body.holonomic
-        for k in range(cfg.headings):
-            h = -math.pi + 2 * math.pi * k / cfg.headings
-            if not omni and abs(h) > cfg.forward_cone:
-                continue
-            for kappa in cfg.curvatures:
-                if abs(kappa) < 1e-9:
-                    x, y = s * math.cos(h), s * math.sin(h)
-                else:
-                    th = h + kappa * s
-                    x = (np.sin(th) - math.sin(h)) / kappa
-                    y = (math.cos(h) - np.cos(th)) / kappa
-                paths.append(np.stack([x, y], axis=1))
-                curv.append(abs(kappa))
-        self.paths = np.asarray(paths)
-        self.curvature = np.asarray(curv)
-        self.s = s
-        self.half = cfg.length + body.radius + cfg.margin + cfg.cell
-        self.side = int(math.ceil(2 * self.half / cfg.cell))
-        reach = body.radius + cfg.margin
-        rows, cols, data = [], [], []
-        r = int(math.ceil(reach / cfg.cell))
-        off = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
-        for p, path in enumerate(self.paths):
-            first: dict[int, int] = {}
-            ci = np.floor((path + self.half) / cfg.cell).astype(int)
-            for k, (a, b) in enumerate(ci):
-                cand = off + (a, b)
-                centres = (cand + 0.5) * cfg.cell - self.half
-                near = np.linalg.norm(centres - path[k], axis=1) <= reach
-                for ca, cb in cand[near]:
-                    if 0 <= ca < self.side and 0 <= cb < self.side:
-                        first.setdefault(int(cb) * self.side + int(ca), k)
-            for cell, k in first.items():
-                rows.append(p)
-                cols.append(cell)
-                data.append(n - k)
-        self.table = sparse.csr_matrix((np.asarray(data, dtype=np.float32), (rows, cols)),
-                                       shape=(len(self.paths), self.side * self.side))
-        self.n = n
+        prim = _primitives(body.holonomic, body.radius, cfg)
+        self.paths, self.curvature, self.s = prim.paths, prim.curvature, prim.s
+        self.half, self.side, self.table, self.n = prim.half, prim.side, prim.table, prim.n
 
     def free_lengths(self, points: np.ndarray, pose_xy: np.ndarray, yaw: float) -> np.ndarray:
         """How many path points of each primitive are collision-free from the start, for
