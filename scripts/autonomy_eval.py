@@ -14,6 +14,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from scipy import ndimage
+
 from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
@@ -23,6 +25,7 @@ from sysnav.sim.truth import body_traversability
 from sysnav.types import Pose
 
 EMBODIMENTS = ("wheeled", "quadruped", "humanoid")
+ROOMY_MARGIN = 0.07
 
 
 def run_world(args: tuple[int, int, float]) -> list[dict]:
@@ -35,6 +38,8 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
         rng = np.random.default_rng(seed)
         trav = body_traversability(world, body)
         ok = trav.largest_component() & (trav.clearance > body.radius + 0.2)
+        roomy = trav.free & (trav.clearance > body.radius + ROOMY_MARGIN)
+        labels, _ = ndimage.label(roomy, structure=np.ones((3, 3)))
         rows, cols = np.nonzero(ok)
         picks = rng.choice(len(rows), size=n_wp + 1, replace=False)
         pts = trav.grid.to_world(rows[picks], cols[picks])
@@ -45,6 +50,9 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
         ctl_ms = []
         for goal in pts[1:]:
             nav.set_waypoint(goal)
+            a = labels[trav.grid.to_index(np.array([obs.pose.x, obs.pose.y]))]
+            b = labels[trav.grid.to_index(goal)]
+            roomy_path = bool(a > 0 and a == b)
             t0, p0, c0 = sim.t, sim.path_length, sim.collisions
             while sim.t - t0 < limit:
                 origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height])
@@ -56,6 +64,7 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
                     break
                 obs = sim.step(cmd)
             out.append({"world": seed, "embodiment": name, "reached": nav.status == "reached",
+                        "roomy": roomy_path,
                         "status": nav.status, "collisions": sim.collisions - c0,
                         "time": sim.t - t0, "distance": sim.path_length - p0,
                         "ctl_ms": float(np.mean(ctl_ms)) if ctl_ms else 0.0})
@@ -84,7 +93,11 @@ def main() -> None:
         for r in rs:
             if not r["reached"]:
                 fails[r["status"]] = fails.get(r["status"], 0) + 1
-        print(f"{name:9s}: reached {len(reached)}/{len(rs)} = {len(reached) / len(rs):.3f}, "
+        roomy = [r for r in rs if r["roomy"]]
+        roomy_ok = sum(r["reached"] for r in roomy)
+        print(f"{name:9s}: reached {len(reached)}/{len(rs)} = {len(reached) / len(rs):.3f} "
+              f"(where every passage leaves {ROOMY_MARGIN * 100:.0f} cm a side: "
+              f"{roomy_ok}/{len(roomy)} = {roomy_ok / max(len(roomy), 1):.3f}), "
               f"collisions {sum(r['collisions'] for r in rs)}, mean speed {speed:.2f} m/s, "
               f"control step {np.mean([r['ctl_ms'] for r in rs]):.2f} ms, failures {fails}")
 

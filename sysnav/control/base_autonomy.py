@@ -33,6 +33,7 @@ class AutonomyConfig:
     max_recoveries: int = 4
     backoff_time: float = 1.0
     plan_attempts: int = 5
+    creep_speed: float = 0.15
 
 
 class BaseAutonomy:
@@ -123,6 +124,8 @@ class BaseAutonomy:
                      np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
 
     def _stuck_check(self, pose: Pose, t: float) -> bool:
+        if self.path is None or len(self.path) < 2:
+            return False  # no path, no measure: a straight-line distance is not comparable
         d = self._remaining(pose)
         self._progress.append((t, d))
         while self._progress and self._progress[0][0] < t - self.config.progress_window:
@@ -174,7 +177,10 @@ class BaseAutonomy:
             return self._backoff(pose, occ)
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
         target = lookahead_point(plan.path, self.config.lookahead)
-        return self.motion.command(target, speed_scale(plan.clearance, self.body.radius), final)
+        scale = speed_scale(plan.clearance, self.body.radius)
+        if plan.squeeze:
+            scale = min(scale, self.config.creep_speed / self.body.max_vx)
+        return self.motion.command(target, scale, final)
 
     def _turn(self, bearing: float) -> Command:
         """Turn in place toward a bearing (robots that cannot move sideways)."""

@@ -29,6 +29,7 @@ class LocalPlannerConfig:
     curvatures: tuple[float, ...] = (-0.8, -0.4, 0.0, 0.4, 0.8)
     cell: float = 0.05
     margin: float = 0.06
+    squeeze_margin: float = 0.03
     forward_cone: float = math.radians(75)
 
 
@@ -38,6 +39,7 @@ class LocalPlan:
     free_length: float
     clearance: float
     index: int
+    squeeze: bool = False
 
 
 @dataclass(frozen=True)
@@ -115,11 +117,13 @@ class LocalPlanner:
         rel = (points - pose_xy) @ np.array([[c, -s], [s, c]]).T if len(points) else points
         return self.free_lengths_local(rel)
 
-    def path_free_length(self, path: np.ndarray, tree: cKDTree | None) -> int:
+    def path_free_length(self, path: np.ndarray, tree: cKDTree | None,
+                         margin: float | None = None) -> int:
         """How many points of a robot-frame path keep the robot clear of the obstacles."""
         if tree is None or len(path) == 0:
             return len(path)
-        d, _ = tree.query(path, distance_upper_bound=self.body.radius + self.cfg.margin)
+        reach = self.body.radius + (self.cfg.margin if margin is None else margin)
+        d, _ = tree.query(path, distance_upper_bound=reach)
         hit = np.isfinite(d)
         return int(np.argmax(hit)) if hit.any() else len(path)
 
@@ -129,7 +133,9 @@ class LocalPlanner:
 
         ``guide`` is the global path ahead (world frame); when its first stretch is free it is
         taken as it is (it threads doorways through their middle better than any primitive),
-        otherwise the best primitive is.
+        else, if it clears the robot by the smaller ``squeeze_margin`` (a tight doorway, a gap
+        between furniture), it is taken at creep speed (``squeeze``); otherwise the best
+        primitive is.
         """
         c, s = math.cos(-yaw), math.sin(-yaw)
         rot = np.array([[c, -s], [s, c]])
@@ -154,6 +160,10 @@ class LocalPlanner:
                     if free >= min(len(gp), need):
                         return LocalPlan(gp[:free], free * self.cfg.step,
                                          self._clearance(gp[:free], tree), -1)
+                    free = self.path_free_length(gp, tree, self.cfg.squeeze_margin)
+                    if free >= min(len(gp), need):
+                        return LocalPlan(gp[:free], free * self.cfg.step,
+                                         self._clearance(gp[:free], tree), -1, squeeze=True)
         free = self.free_lengths_local(near)
         ok = free >= need
         if not ok.any():

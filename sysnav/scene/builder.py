@@ -38,7 +38,13 @@ class SceneConfig:
 def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, rays: int
                   ) -> np.ndarray:
     """Flat indices of the map cells within ``d_cover`` in line of sight of ``xy``."""
-    g = occ.grid
+    return coverage_cells(occ.grid, occ.occupied(), xy, d_cover, rays)
+
+
+def coverage_cells(g: GridSpec, occupied: np.ndarray, xy: tuple[float, float], d_cover: float,
+                   rays: int) -> np.ndarray:
+    """Flat indices of the cells of ``g`` within ``d_cover`` of ``xy`` that no occupied cell
+    hides (rays marched outward; a ray stops after its first occupied cell)."""
     step = g.resolution * 0.7
     ts = np.arange(0.0, d_cover, step)
     ang = np.linspace(-math.pi, math.pi, rays, endpoint=False)
@@ -47,8 +53,8 @@ def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, ra
     r, c = g.to_index(np.stack([x, y], axis=-1))
     inside = g.contains(r, c)
     r, c = np.clip(r, 0, g.rows - 1), np.clip(c, 0, g.cols - 1)
-    occupied = occ.occupied()[r, c] | ~inside
-    blocked_before = np.maximum.accumulate(occupied, axis=1)
+    blocked = occupied[r, c] | ~inside
+    blocked_before = np.maximum.accumulate(blocked, axis=1)
     first = np.roll(blocked_before, 1, axis=1)
     first[:, 0] = False
     seen = ~first & inside
