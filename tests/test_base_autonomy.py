@@ -134,16 +134,16 @@ def test_unknown_goal_behind_walls_is_reported_not_driven_into():
 
 
 def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_margin():
-    """Walls of points across the robot's way leave a gap on the global path: 0.68 m is
-    tighter than the normal margin allows (0.72 m) but clears the squeeze margin (0.66 m),
-    so the path is taken and flagged for creep speed; 0.62 m is refused."""
+    """Walls of points across the robot's way leave a gap on the global path: 0.70 m is
+    tighter than the normal margin allows (0.72 m) but clears the squeeze margin (0.68 m),
+    so the path is taken and flagged for creep speed; 0.64 m is refused."""
     from sysnav.control.local_planner import LocalPlanner
 
     body = get_embodiment("wheeled")
     planner = LocalPlanner(body)
     ys = np.arange(-1.5, 1.5, 0.01)
     guide = np.column_stack([np.linspace(0.0, 3.0, 31), np.zeros(31)])
-    for gap, squeeze in ((0.68, True), (0.62, False)):
+    for gap, squeeze in ((0.70, True), (0.64, False)):
         wall = np.column_stack([np.full(len(ys), 1.0), ys])[np.abs(ys) > gap / 2]
         plan = planner.plan(wall, np.zeros(2), 0.0, np.array([2.5, 0.0]), guide)
         through = plan is not None and plan.path[:, 0].max() > 1.2

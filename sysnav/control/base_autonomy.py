@@ -9,7 +9,7 @@ off and replan; after repeated recoveries report ``stuck``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -34,6 +34,7 @@ class AutonomyConfig:
     backoff_time: float = 1.0
     plan_attempts: int = 5
     creep_speed: float = 0.15
+    creep_lookahead: float = 0.25
 
 
 class BaseAutonomy:
@@ -176,11 +177,19 @@ class BaseAutonomy:
                 return self._turn(bearing if abs(bearing) > 0.2 else math.pi / 2)
             return self._backoff(pose, occ)
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
-        target = lookahead_point(plan.path, self.config.lookahead)
         scale = speed_scale(plan.clearance, self.body.radius)
         if plan.squeeze:
+            target = lookahead_point(plan.path, self.config.creep_lookahead)
             scale = min(scale, self.config.creep_speed / self.body.max_vx)
-        return self.motion.command(target, scale, final)
+            cmd = self.motion.command(target, scale, final, align=0.15)
+        else:
+            target = lookahead_point(plan.path, self.config.lookahead)
+            cmd = self.motion.command(target, scale, final)
+        if self.body.holonomic:
+            # Body-frame velocity carried through a turn swings sideways in the world; a
+            # holonomic base need not face its way, so it turns less the tighter the space.
+            cmd = replace(cmd, wz=cmd.wz * (0.0 if plan.squeeze else scale))
+        return cmd
 
     def _turn(self, bearing: float) -> Command:
         """Turn in place toward a bearing (robots that cannot move sideways)."""

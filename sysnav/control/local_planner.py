@@ -29,7 +29,7 @@ class LocalPlannerConfig:
     curvatures: tuple[float, ...] = (-0.8, -0.4, 0.0, 0.4, 0.8)
     cell: float = 0.05
     margin: float = 0.06
-    squeeze_margin: float = 0.03
+    squeeze_margin: float = 0.04
     forward_cone: float = math.radians(75)
 
 

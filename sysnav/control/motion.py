@@ -33,8 +33,11 @@ class MotionModule:
     def __init__(self, body: Embodiment) -> None:
         self.body = body
 
-    def command(self, target: np.ndarray, scale: float, final: bool) -> Command:
-        """Velocity toward a robot-frame ``target``; ``final`` slows for arrival."""
+    def command(self, target: np.ndarray, scale: float, final: bool, align: float = 0.5
+                ) -> Command:
+        """Velocity toward a robot-frame ``target``; ``final`` slows for arrival. A robot that
+        cannot move sideways turns in place while the target is more than ``align`` radians
+        off its heading (tighter in tight passages, where driving off-line touches)."""
         b = self.body
         dist = float(np.linalg.norm(target))
         angle = math.atan2(target[1], target[0])
@@ -46,7 +49,7 @@ class MotionModule:
             if vx < 0:
                 vx = max(vx, -b.max_vx_back)
             return Command(vx=float(vx), vy=float(np.clip(vy, -b.max_vy, b.max_vy)), wz=wz)
-        if abs(angle) > 0.5:
+        if abs(angle) > align:
             return Command(vx=0.0, vy=0.0, wz=wz)
         vx = v * math.cos(angle)
         vy = float(np.clip(v * math.sin(angle), -b.max_vy, b.max_vy))
