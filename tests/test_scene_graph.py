@@ -130,3 +130,19 @@ def test_scene_graph_drawing_writes_a_picture(tmp_path):
     out = tmp_path / "g.png"
     render_scene_graph(g, out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+
+
+def test_room_masks_follow_the_map_when_it_grows():
+    """Rooms are segmented on the map of their time; asked for on a grown map, a room's mask
+    covers the same world cells (an out-of-date mask once crashed the explorer)."""
+    from sysnav.grid import GridSpec
+    from sysnav.scene.builder import SceneGraphBuilder
+
+    builder = SceneGraphBuilder()
+    builder.grid = GridSpec(0.0, 0.0, 0.05, 10, 10)
+    rows, cols = np.array([2, 7]), np.array([3, 9])
+    grown = GridSpec(-0.5, -0.25, 0.05, 30, 40)
+    m = builder.dense_mask(rows * 10 + cols, grown)
+    assert m.shape == grown.shape and m.sum() == 2
+    r, c = np.nonzero(m)
+    assert np.allclose(grown.to_world(r, c), builder.grid.to_world(rows, cols))

@@ -222,7 +222,7 @@ class SysNavAgent:
             if rid is None or rid not in g.rooms:
                 break
             room = g.rooms[rid]
-            mask = self.builder.dense_mask(room.mask)
+            mask = self.builder.dense_mask(room.mask, occ.grid)
             if self.builder.room_at(here) != rid and room.state == "unvisited":
                 return self._room_entry(room, mask, here)
             plan = self.explorer.plan(occ.grid, occ.free(), occ.occupied(), mask, covered, here)

@@ -175,9 +175,12 @@ class SceneGraphBuilder:
         self.new_rooms = new
         return new
 
-    def dense_mask(self, flat: np.ndarray) -> np.ndarray:
-        """A boolean grid mask from flat cell indices (room masks are stored sparse)."""
-        m = np.zeros(self.grid.shape, dtype=bool)
+    def dense_mask(self, flat: np.ndarray, grid: GridSpec | None = None) -> np.ndarray:
+        """A boolean grid mask from flat cell indices (room masks are stored sparse), on
+        ``grid`` when given: the map may have grown since the rooms were segmented."""
+        if grid is not None and self.grid is not None and grid != self.grid:
+            flat = realign(flat, self.grid, grid)
+        m = np.zeros((grid or self.grid).shape, dtype=bool)
         m.flat[flat[(flat >= 0) & (flat < m.size)]] = True
         return m
 
