@@ -1,7 +1,7 @@
 """Frontiers: where known free space meets unknown space, grouped into clusters.
 
-SysNav uses them only as a fallback for space outside every segmented room; the baselines
-(nearest-frontier and semantic-frontier exploration) plan with nothing else. Distances are
+The baselines (nearest-frontier and semantic-frontier exploration) plan with nothing else;
+SysNav keeps its own simpler fallback for space outside every room. Distances are
 geodesic on the robot's own map (one Dijkstra sweep from the robot), so a frontier behind a
 wall is not mistaken for a near one.
 """
