@@ -190,3 +190,15 @@ def test_frontiers_are_ordered_by_path_length_not_straight_line():
     assert near.goal[1] > 4.0 and far.goal[1] < 1.5
     assert np.linalg.norm(far.goal - robot) < np.linalg.norm(near.goal - robot)
     assert near.distance < far.distance
+
+
+def test_bench_json_reports_every_budget_of_the_design():
+    res = sysnav("bench", "--json", "--seconds", "4")
+    assert res.returncode == 0, res.stderr[-2000:]
+    out = json.loads(res.stdout)
+    for key in ("agent_step_ms", "panorama_update_ms", "map_update_ms", "graph_update_ms",
+                "local_planner_ms", "exploration_plan_ms"):
+        assert set(out[key]) >= {"mean", "p95"} and out[key]["n"] > 0, key
+    for key in ("building_step_ratio", "peak_memory_mb", "sim_realtime_factor"):
+        assert isinstance(out[key], float) and out[key] > 0, key
+    assert sysnav("bench", "--seconds", "0").returncode == 2

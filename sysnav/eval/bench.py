@@ -46,7 +46,7 @@ def _wrap(obj: Any, attr: str, store: list[float]) -> None:
     setattr(obj, attr, timed)
 
 
-def _scenario(kind: str) -> dict[str, list[float]]:
+def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]:
     from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
     from sysnav.cli.run_cmd import DEMO_SEED
     from sysnav.embodiments import get_embodiment
@@ -82,7 +82,7 @@ def _scenario(kind: str) -> dict[str, list[float]]:
     _wrap(agent.builder, "update_rooms", t["graph"])
     _wrap(agent.nav.local, "plan", t["local"])
     _wrap(agent.explorer, "plan", t["explore"])
-    while sim.t < SIM_SECONDS:
+    while sim.t < seconds:
         pano = obs.panorama is not None
         t0 = time.perf_counter()
         cmd = agent.act(obs)
@@ -122,12 +122,12 @@ def _stats(xs: list[float]) -> dict[str, float]:
             "n": int(len(a))}
 
 
-def run_bench() -> dict[str, Any]:
+def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
     ctx = mp.get_context("spawn")
     with ctx.Pool(1, maxtasksperchild=1) as pool:
-        apt = pool.apply(_scenario, ("apartment",))
+        apt = pool.apply(_scenario, ("apartment", seconds))
     with ctx.Pool(1, maxtasksperchild=1) as pool:
-        bld = pool.apply(_scenario, ("building",))
+        bld = pool.apply(_scenario, ("building", seconds))
     with ctx.Pool(1, maxtasksperchild=1) as pool:
         factor = pool.apply(_sim_factor)[0]
     out: dict[str, Any] = {
@@ -145,7 +145,7 @@ def run_bench() -> dict[str, Any]:
                      "graph_update_ms": _stats(bld["graph"])},
         "scenario": {"apartment": "demo apartment (seed 11, 7 rooms), its hard episode",
                      "building": "40-room building (seed 5), a hard episode",
-                     "simulated_s": SIM_SECONDS, "cores": 1},
+                     "simulated_s": seconds, "cores": 1},
         "budgets": BUDGETS,
     }
     return out
