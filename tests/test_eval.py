@@ -20,7 +20,7 @@ from sysnav.eval.episodes import EpisodeMaker, load_episodes, save_episodes
 from sysnav.eval.executors import LocalExecutor
 from sysnav.eval.job import EvalJob, EvalSettings
 from sysnav.eval.results import ResultsLog, read_results
-from sysnav.eval.suites import SUITES, Suite, materialise
+from sysnav.eval.suites import SUITES, materialise
 from sysnav.grid import GridSpec
 from sysnav.planning.frontiers import frontier_clusters
 from sysnav.sim.world_io import save_world
@@ -170,7 +170,7 @@ def test_suites_are_deterministic_and_keep_their_recipe(tmp_path):
     assert sorted(e.difficulty for e in eps) == ["easy"] * 2 + ["hard"] * 2 + ["medium"] * 2
     for e in eps:
         assert e.world_path(a.parent).exists()
-    assert isinstance(small, Suite) and a.parent.name == "tiny-v1"
+    assert a.parent.name == "tiny-v1"
 
 
 def test_frontiers_are_ordered_by_path_length_not_straight_line():

@@ -193,6 +193,6 @@ def _eval(args: argparse.Namespace) -> int:
           f"SPT {summary['SPT']} AT {summary['AT']} reasoner calls/ep "
           f"{summary['reasoner_calls_per_episode']} -> {report}")
     if interrupted:
-        print(f"interrupted; `--resume` with the same options continues", file=sys.stderr)
+        print("interrupted; `--resume` with the same options continues", file=sys.stderr)
         return 130
     return 0

@@ -60,25 +60,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     demo.set_defaults(handler=_demo)
 
 
-def _reasoner(args, world, target_ids):
-    from sysnav.reasoning.prior import PriorReasoner
-    if args.reasoner == "oracle":
-        from sysnav.eval.oracle import OracleReasoner
-        return OracleReasoner(world, target_ids)
-    prior = PriorReasoner(rooms=args.room_vocabulary)
-    if args.reasoner == "vlm":
-        from sysnav.reasoning.vlm import VLMConfig, VLMReasoner
-        try:
-            cfg = VLMConfig.from_env(args.vlm_base_url, args.vlm_model)
-        except ValueError as exc:
-            raise SysNavInputError(str(exc)) from None
-        return VLMReasoner(cfg, prior)
-    return prior
-
-
 def execute(args, world, episode, out: Path) -> int:
     from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
     from sysnav.embodiments import get_embodiment
+    from sysnav.eval.job import make_reasoner
     from sysnav.eval.runner import run_episode
     from sysnav.reasoning.embedding import shared_encoder
     from sysnav.reasoning.goal import GoalParser
@@ -90,7 +75,8 @@ def execute(args, world, episode, out: Path) -> int:
     goal = GoalParser(shared_encoder()).parse(episode.goal)
     body = get_embodiment(args.embodiment)
     scene = WorldScene(world)
-    reasoner = _reasoner(args, world, episode.target_ids)
+    reasoner = make_reasoner(args.reasoner, args.room_vocabulary, world, episode.target_ids,
+                             args.vlm_base_url, args.vlm_model)
     agent = SysNavAgent(body, SimDetector(world, scene.mesh, args.detector, seed=args.seed),
                         reasoner, AgentConfig(early_stop=not args.no_early_stop, seed=args.seed))
 
