@@ -200,6 +200,10 @@ class SysNavAgent:
         need_plan = obs.t - self._plan_at >= self.config.plan_period or \
             self.nav.status in ("reached", "stuck", "unreachable", "idle")
         if need_plan and occ.grid is not None:
+            if self.nav.status in ("stuck", "unreachable") and self.nav.waypoint is not None:
+                self.explorer.reject(self.nav.waypoint)
+                self._event(obs.t, f"viewpoint {np.round(self.nav.waypoint, 1)} "
+                                   f"{self.nav.status}")
             self._plan_at = obs.t
             waypoint = self._next_waypoint(obs, here)
             if waypoint is None and obs.t < self.config.warmup:
@@ -248,7 +252,8 @@ class SysNavAgent:
         return xy[int(np.argmin(score))]
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
-        """Frontier fallback: the nearest reachable free cell next to unknown space."""
+        """Frontier fallback: the nearest free cell next to unknown space, other than where
+        the base autonomy already failed to go."""
         occ = self.perception.map
         free = occ.free()
         unknown = ~occ.known()
@@ -261,6 +266,10 @@ class SysNavAgent:
         xy = occ.grid.to_world(rr, cc)
         d = np.linalg.norm(xy - here, axis=1)
         far = d > 1.0
+        failed = self.explorer.rejected
+        if len(failed):
+            far &= np.linalg.norm(xy[:, None] - failed[None], axis=2).min(axis=1) > \
+                self.explorer.config.reject_radius
         if not far.any():
             return None
         return xy[far][int(np.argmin(d[far]))]

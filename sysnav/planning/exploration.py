@@ -17,7 +17,9 @@ from dataclasses import dataclass
 import elkai
 import numpy as np
 from scipy import ndimage
+from skimage.graph import MCP_Geometric
 
+from sysnav.control.global_planner import cost_grid
 from sysnav.grid import GridSpec
 
 
@@ -32,6 +34,11 @@ class ExplorerConfig:
     max_surface: int = 400
     clearance: float = 0.15
     resolution: float = 0.1
+    window_margin: float = 3.0
+    stick: float = 1.0
+    detour_factor: float = 1.5
+    detour_slack: float = 4.0
+    reject_radius: float = 0.6
 
 
 @dataclass
@@ -58,19 +65,30 @@ def line_of_sight(free_or_unknown: np.ndarray, grid: GridSpec, a: np.ndarray, b:
     return np.all(ok | near_end, axis=1)
 
 
-def tsp_order(points: np.ndarray, start: np.ndarray) -> tuple[list[int], float]:
-    """An open tour from ``start`` through ``points`` (indices into points, and its length)."""
+def tsp_order(points: np.ndarray, start: np.ndarray, from_start: np.ndarray | None = None
+              ) -> tuple[list[int], float]:
+    """An open tour from ``start`` through ``points`` (indices into points, and its cost).
+
+    ``from_start``: each point's path cost from ``start`` (geodesic); straight-line distances
+    otherwise. Legs between points cost at least the difference of their costs from start."""
     n = len(points)
     if n == 0:
         return [], 0.0
+    g = np.linalg.norm(points - start, axis=1) if from_start is None else \
+        np.maximum(from_start, np.linalg.norm(points - start, axis=1))
     if n == 1:
-        return [0], float(np.linalg.norm(points[0] - start))
-    nodes = np.vstack([start, points])
-    d = np.linalg.norm(nodes[:, None] - nodes[None], axis=2)
-    full = np.zeros((n + 2, n + 2))
-    full[: n + 1, : n + 1] = d
-    full[n + 1, 1:n + 1] = full[1:n + 1, n + 1] = 0.0
-    full[n + 1, 0] = full[0, n + 1] = 1e6
+        return [0], float(g[0])
+    d = np.zeros((n + 1, n + 1))
+    d[0, 1:] = d[1:, 0] = g
+    d[1:, 1:] = np.maximum(np.linalg.norm(points[:, None] - points[None], axis=2),
+                           np.abs(g[:, None] - g[None]))
+    # An open path as a closed tour: a dummy node joined to the start for free and to every
+    # point at one large fixed price, so the cheapest tour leaves the dummy through the
+    # start and enters it from the path's last point. LKH wants integers: centimetres.
+    full = np.zeros((n + 2, n + 2), dtype=np.int64)
+    full[: n + 1, : n + 1] = np.round(d * 100.0)
+    big = int(full.max()) * (n + 2) + 1
+    full[n + 1, 1:n + 1] = full[1:n + 1, n + 1] = big
     tour = elkai.DistanceMatrix(full.tolist()).solve_tsp()
     tour = tour[:-1] if tour[-1] == tour[0] else tour
     k = tour.index(0)
@@ -78,8 +96,31 @@ def tsp_order(points: np.ndarray, start: np.ndarray) -> tuple[list[int], float]:
     if tour[1] == n + 1:
         tour = [0] + tour[1:][::-1]
     order = [i - 1 for i in tour[1:] if 1 <= i <= n]
-    path = np.vstack([start, points[order]])
-    return order, float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    legs = [d[0, order[0] + 1]] + [d[a + 1, b + 1] for a, b in zip(order, order[1:])]
+    return order, float(np.sum(legs))
+
+
+def geodesic_from(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, robot: np.ndarray,
+                  radius: float, region: np.ndarray, margin: float) -> np.ndarray:
+    """Path cost (metres, weighted by clearance) from ``robot`` to every cell, inf where
+    unreachable; computed in a window around ``region`` and the robot, inf outside it."""
+    out = np.full(grid.shape, np.inf)
+    rr, cc = np.nonzero(region)
+    r, c = (int(v) for v in grid.to_index(robot))
+    if not len(rr) or not grid.contains(r, c):
+        return out
+    m = int(math.ceil(margin / grid.resolution))
+    r0, c0 = max(min(rr.min(), r) - m, 0), max(min(cc.min(), c) - m, 0)
+    r1 = min(max(rr.max(), r) + m + 1, grid.rows)
+    c1 = min(max(cc.max(), c) + m + 1, grid.cols)
+    cost, _ = cost_grid(occupied[r0:r1, c0:c1], free[r0:r1, c0:c1], grid.resolution, radius)
+    s = (r - r0, c - c0)
+    esc = int(math.ceil(radius / grid.resolution)) + 2
+    patch = cost[max(s[0] - esc, 0):s[0] + esc + 1, max(s[1] - esc, 0):s[1] + esc + 1]
+    patch[~np.isfinite(patch)] = 50.0  # a robot brushing a wall may still leave it
+    dist, _ = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0)).find_costs([s])
+    out[r0:r1, c0:c1] = dist * grid.resolution
+    return out
 
 
 class InRoomExplorer:
@@ -88,6 +129,12 @@ class InRoomExplorer:
         self.radius = radius
         self.config = config
         self.rng = rng or np.random.default_rng(0)
+        self._last: np.ndarray | None = None
+        self.rejected = np.zeros((0, 2))
+
+    def reject(self, xy: np.ndarray) -> None:
+        """The base autonomy could not reach ``xy``: offer no viewpoint near it again."""
+        self.rejected = np.vstack([self.rejected, np.asarray(xy, dtype=float)[None]])
 
     def plan(self, grid: GridSpec, free: np.ndarray, occupied: np.ndarray, room: np.ndarray,
              covered: np.ndarray, robot: np.ndarray) -> ExplorationPlan:
@@ -113,14 +160,22 @@ class InRoomExplorer:
         step = max(1, int(round(cfg.candidate_spacing / grid.resolution)))
         lattice = np.zeros_like(ok)
         lattice[::step, ::step] = True
-        cr, cc = np.nonzero(ok & lattice)
+        geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin)
+        cr, cc = np.nonzero(ok & lattice & np.isfinite(geo))
         cand = grid.to_world(cr, cc)
-        near = np.linalg.norm(cand - robot, axis=1) <= cfg.horizon
-        cand = cand[near]
+        euclid = np.linalg.norm(cand - robot, axis=1)
+        cgeo = geo[cr, cc]
+        near = (euclid <= cfg.horizon) & \
+            (cgeo <= cfg.detour_factor * euclid + cfg.detour_slack)
+        if len(self.rejected):
+            gap = np.linalg.norm(cand[:, None] - self.rejected[None], axis=2).min(axis=1)
+            near &= gap > cfg.reject_radius
+        cand, cgeo = cand[near], cgeo[near]
         if len(cand) == 0:
             return ExplorationPlan(np.zeros((0, 2)), [], len(sr), 0.0)
         if len(cand) > cfg.max_candidates:
-            cand = cand[self.rng.choice(len(cand), cfg.max_candidates, replace=False)]
+            keep = self.rng.choice(len(cand), cfg.max_candidates, replace=False)
+            cand, cgeo = cand[keep], cgeo[keep]
         d = np.linalg.norm(cand[:, None] - surf_xy[None], axis=2)
         ci, si = np.nonzero(d <= cfg.d_cover)
         passable = free | unknown
@@ -141,9 +196,17 @@ class InRoomExplorer:
                 chosen.append(pick)
                 gains.append(int(g[pick]))
                 left &= ~cover[pick]
-            order, cost = tsp_order(cand[chosen], robot)
+            order, cost = tsp_order(cand[chosen], robot, cgeo[chosen])
             plan = ExplorationPlan(cand[chosen][order], [gains[i] for i in order],
                                    int(left.sum()), cost)
-            if best is None or plan.cost < best.cost:
+            if best is None or self._score(plan) < self._score(best):
                 best = plan
+        self._last = best.waypoints[0] if len(best.waypoints) else None
         return best
+
+    def _score(self, plan: ExplorationPlan) -> float:
+        """Tour cost, less ``stick`` when it starts where the previous plan did."""
+        if self._last is None or not len(plan.waypoints) or \
+                np.linalg.norm(plan.waypoints[0] - self._last) > 0.5:
+            return plan.cost
+        return plan.cost - self.config.stick

@@ -1,0 +1,113 @@
+"""The in-room explorer on hand-drawn maps: tours follow paths rather than straight lines,
+viewpoints the robot cannot reach are never offered, and following the plan covers the room."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from sysnav.grid import GridSpec
+from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer, tsp_order
+from sysnav.scene.builder import coverage_cells
+
+RADIUS = 0.25
+
+
+def _room(w: float = 8.0, h: float = 4.0, margin: float = 0.3
+          ) -> tuple[GridSpec, np.ndarray, np.ndarray]:
+    """A walled w x h room, fully mapped, unknown outside: (grid, free, occupied)."""
+    grid = GridSpec.covering(0.0, 0.0, w, h, 0.05, margin=margin)
+    rr, cc = np.indices(grid.shape)
+    xy = grid.to_world(rr.ravel(), cc.ravel()).reshape(grid.shape + (2,))
+    inside = (xy[..., 0] > 0) & (xy[..., 0] < w) & (xy[..., 1] > 0) & (xy[..., 1] < h)
+    wall = ~inside & (xy[..., 0] > -0.15) & (xy[..., 0] < w + 0.15) & \
+        (xy[..., 1] > -0.15) & (xy[..., 1] < h + 0.15)
+    return grid, inside, wall
+
+
+def _cells(grid: GridSpec, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
+    rr, cc = np.indices(grid.shape)
+    xy = grid.to_world(rr.ravel(), cc.ravel()).reshape(grid.shape + (2,))
+    return (xy[..., 0] >= x0) & (xy[..., 0] <= x1) & (xy[..., 1] >= y0) & (xy[..., 1] <= y1)
+
+
+def test_the_tour_starts_on_the_robots_side_of_a_wall():
+    """A wall splits the room but for a gap at the far end: the viewpoint just behind it is
+    near in a straight line and 7 m away by path, so the tour must not start there."""
+    grid, free, occ = _room()
+    wall = _cells(grid, 3.95, 4.05, -0.2, 3.2)
+    free, occ = free & ~wall, occ | wall
+    robot = np.array([3.6, 0.5])
+    plan = InRoomExplorer(RADIUS, rng=np.random.default_rng(1)).plan(
+        grid, free, occ, free.copy(), np.zeros(grid.shape, dtype=bool), robot)
+    assert len(plan.waypoints) >= 2
+    assert plan.waypoints[0][0] < 4.0
+    assert plan.waypoints[:, 0].max() > 4.0, "the far side still needs covering"
+
+
+def test_no_viewpoint_is_offered_where_the_robot_cannot_go():
+    """A walled-off pocket and a pocket open only to unknown space outside the room stay
+    out of the plan, however much surface they hold; a rejected viewpoint is not offered
+    again."""
+    grid, free, occ = _room(margin=1.5)
+    closed = _cells(grid, 5.5, 5.6, -0.2, 4.2)
+    free, occ = free & ~closed, occ | closed
+    for hole in (_cells(grid, 7.9, 8.2, 1.5, 2.5), _cells(grid, 0.5, 1.5, -0.2, 0.05)):
+        free, occ = free & ~hole, occ & ~hole
+    room = free.copy()
+    explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(2))
+    plan = explorer.plan(grid, free, occ, room, np.zeros(grid.shape, dtype=bool),
+                         np.array([1.0, 1.0]))
+    assert len(plan.waypoints) and plan.waypoints[:, 0].max() < 5.5
+    first = plan.waypoints[0].copy()
+    explorer.reject(first)
+    again = explorer.plan(grid, free, occ, room, np.zeros(grid.shape, dtype=bool),
+                          np.array([1.0, 1.0]))
+    gap = np.linalg.norm(again.waypoints - first, axis=1)
+    assert (gap > ExplorerConfig().reject_radius).all()
+
+
+def test_following_the_plan_covers_the_room():
+    """Drive to each plan's first viewpoint, mark what it sees, and replan: the free floor of
+    an L-shaped room is covered and the explorer then reports nothing left."""
+    grid, free, occ = _room(8.0, 6.0)
+    block = _cells(grid, 4.0, 8.3, 3.0, 6.3)
+    free, occ = free & ~block, occ | (block & ~_cells(grid, 4.15, 8.3, 3.15, 6.3))
+    room = free.copy()
+    covered = np.zeros(grid.rows * grid.cols, dtype=bool)
+    robot = np.array([1.0, 1.0])
+    explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(3))
+    for _ in range(40):
+        covered[coverage_cells(grid, occ, tuple(robot), 3.0, 360)] = True
+        plan = explorer.plan(grid, free, occ, room, covered.reshape(grid.shape), robot)
+        if not len(plan.waypoints):
+            break
+        robot = plan.waypoints[0]
+    else:
+        raise AssertionError("the explorer never finished")
+    share = covered.reshape(grid.shape)[room].mean()
+    assert share >= 0.95, share
+
+
+def test_tsp_legs_respect_the_path_costs_from_the_start():
+    """Two points a metre apart, one 1 m from the start by path and one 9 m: the tour visits
+    the near one first and its cost counts the detour."""
+    pts = np.array([[1.0, 0.0], [1.0, 1.0]])
+    order, cost = tsp_order(pts, np.zeros(2), np.array([1.0, 9.0]))
+    assert order == [0, 1]
+    assert cost >= 9.0
+    order, cost = tsp_order(pts, np.zeros(2), np.array([9.0, 1.5]))
+    assert order == [1, 0]
+
+
+def test_the_open_tour_is_the_shortest_path_through_the_points():
+    """Against brute force over every order of 7 random points: the tour starts at the
+    start, ends anywhere, and is the shortest (an earlier version closed the loop)."""
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        pts, start = rng.uniform(0.0, 10.0, (7, 2)), np.zeros(2)
+        _, cost = tsp_order(pts, start)
+        best = min(np.linalg.norm(np.diff(np.vstack([start, pts[list(p)]]), axis=0),
+                                  axis=1).sum() for p in itertools.permutations(range(7)))
+        assert cost <= best + 0.05
