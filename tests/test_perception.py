@@ -11,13 +11,14 @@ from sysnav.embodiments import get_embodiment
 from sysnav.perception.detector import CONFUSABLE
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.pipeline import Perception
 from sysnav.perception.projection import project_to_panorama
 from sysnav.sim.sensors import PanoramaSpec, panorama_angles
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
-from sysnav.types import Pose
+from sysnav.types import Command, Pose
 
 from tests.conftest import cached_world
 from tests.worlds import box_room
@@ -177,3 +178,27 @@ def test_sim_detector_confusions_false_positives_and_confidences():
     assert 0.2 <= fps / views <= 1.0
     assert 0.4 <= np.median(conf_true) <= 0.9 and np.median(conf_false) < 0.5
     assert np.percentile(conf_true, 10) >= 0.35 and np.percentile(conf_false, 90) <= 0.55
+
+
+def test_a_picture_above_the_lidar_beams_gets_its_points_from_the_map():
+    """A picture 1.4-1.9 m up a wall 2.4 m away: the inverted LiDAR's top beam meets that
+    wall near 1.05 m, so the mask holds no LiDAR points; marching its pixels over the
+    occupancy map puts the instance on the wall where it hangs."""
+    pic = WorldObject("obj_0", "picture", (5.92, 2.0, 1.65), (0.04, 0.8, 0.5), 0.0, "blue",
+                      {}, "room_0")
+    world = box_room(6.0, 4.0, objects=[pic])
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body, SimConfig(panorama_period=0.1))
+    perc = Perception(body, SimDetector(world, scene.mesh, "ideal", seed=1), ["picture"])
+    obs = sim.reset(Pose(3.5, 2.0, 0.0, 0.0))
+    lidar_on_picture = 0
+    for _ in range(6):
+        perc.update(obs)
+        hi = obs.lidar[(obs.lidar[:, 0] > 5.8) & (np.abs(obs.lidar[:, 1] - 2.0) < 0.4)]
+        lidar_on_picture += int((hi[:, 2] > 1.4).sum())
+        obs = sim.step(Command())
+    assert lidar_on_picture == 0
+    pics = [o for o in perc.fusion.confirmed() if o.category == "picture"]
+    assert len(pics) == 1
+    assert np.linalg.norm(pics[0].center - np.array([5.92, 2.0, 1.65])) < 0.3

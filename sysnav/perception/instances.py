@@ -5,11 +5,13 @@ a detection's mask are cleaned (the nearest dense range cluster wins, which remo
 seen past an object's edge) and boxed. A detection merges into an existing instance of the same
 or a confusable category whose box it overlaps; labels and confidence accumulate over sightings,
 the best view (largest mask) is kept as an image crop, and an instance that repeated looks
-fail to confirm is dropped.
+fail to confirm is dropped. A mask the LiDAR leaves without points (a picture above its
+beams) can take its points from a depth fallback instead (``map_depth``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +34,7 @@ class FusionConfig:
     drop_misses: int = 3
     check_range: float = 5.0
     floor_clearance: float = 0.06
+    fallback_pixels: int = 200
 
 
 @dataclass
@@ -114,11 +117,14 @@ class InstanceFusion:
         return [o for o in self.instances.values() if o.confirmed(self.config)]
 
     def update(self, detections: list[Detection], panorama: Panorama, points: np.ndarray,
-               t: float, ground_z: float = 0.0) -> list[str]:
+               t: float, ground_z: float = 0.0,
+               fallback: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+               ) -> list[str]:
         """Fuse one panorama's detections; returns the ids of instances created or changed.
 
         Floor returns are dropped first: seen from the LiDAR below the camera, the floor just
-        in front of an object projects into the object's mask."""
+        in front of an object projects into the object's mask. ``fallback`` maps pixel rows
+        and columns to map-frame points; it serves masks with too few LiDAR points."""
         cfg = self.config
         h, w = panorama.rgb.shape[:2]
         changed: list[str] = []
@@ -135,9 +141,16 @@ class InstanceFusion:
         matched: set[str] = set()
         for k, det in enumerate(detections):
             idx = order[bounds[k]:bounds[k + 1]]
-            if len(idx) < cfg.min_points:
+            pts, ranges = points[idx], rng[idx]
+            if len(idx) < cfg.min_points and fallback is not None:
+                vv, uu = np.nonzero(det.mask)
+                step = max(1, len(vv) // cfg.fallback_pixels)
+                pts = fallback(vv[::step], uu[::step])
+                cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
+                ranges = np.linalg.norm(pts - cam, axis=1)
+            if len(pts) < cfg.min_points:
                 continue
-            pts = clean_points(points[idx], rng[idx], cfg.range_gap, cfg.min_points)
+            pts = clean_points(pts, ranges, cfg.range_gap, cfg.min_points)
             if len(pts) < cfg.min_points:
                 continue
             lo, hi = np.percentile(pts, 2, axis=0), np.percentile(pts, 98, axis=0)

@@ -16,6 +16,7 @@ import numpy as np
 from sysnav.embodiments import Embodiment
 from sysnav.perception.detector import Detector, prompt_list
 from sysnav.perception.instances import FusionConfig, InstanceFusion
+from sysnav.perception.map_depth import map_depth_points
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.types import Detection, Observation
 
@@ -62,7 +63,12 @@ class Perception:
                                     pano.depth)
         t2 = time.perf_counter()
         points = np.vstack(list(self.scans))
-        changed = self.fusion.update(dets, pano, points, obs.t, obs.pose.z)
+        h, w = pano.rgb.shape[:2]
+
+        def from_map(v: np.ndarray, u: np.ndarray) -> np.ndarray:
+            return map_depth_points(self.map, pano.pose, v, u, w, h, obs.pose.z)
+
+        changed = self.fusion.update(dets, pano, points, obs.t, obs.pose.z, from_map)
         t3 = time.perf_counter()
         self.timings.detect_ms.append((t2 - t1) * 1000)
         self.timings.fusion_ms.append((t3 - t2) * 1000)

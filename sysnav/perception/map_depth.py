@@ -1,0 +1,55 @@
+"""Depth for panorama pixels the LiDAR does not reach, from the robot's own 2.5D map.
+
+The LiDAR is mounted upside down (-52 to 7 degrees of elevation, ``sysnav.embodiments``), so
+a picture, mirror or wall-hung screen 1.3 to 2 m up is above its beams until the robot is 5 m
+or more away: its mask holds no points and it never becomes an instance. Walls are vertical,
+so a pixel's ray can be marched over the occupancy grid instead: it ends at the first
+occupied cell that is tall (its observed top reaches ``tall`` above the ground, as walls and
+tall furniture do) or that reaches up to the ray's height there. Low furniture a ray passes
+over (a sofa under a picture) does not stop it. The result is a point on the wall where the
+pixel looks, which is what a flat wall-mounted object is. Only the agent's map and the
+camera pose are read, so this works the same on a real robot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sysnav.perception.mapping import OccupancyMap
+from sysnav.types import Pose
+
+
+def pixel_rays(v: np.ndarray, u: np.ndarray, camera: Pose, width: int, height: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """World azimuth and elevation of pixels (DESIGN.md section 2)."""
+    az = math.pi - 2 * math.pi * (u + 0.5) / width + camera.yaw
+    el = math.pi / 2 - math.pi * (v + 0.5) / height
+    return az, el
+
+
+def map_depth_points(occ: OccupancyMap, camera: Pose, v: np.ndarray, u: np.ndarray,
+                     width: int, height: int, ground_z: float = 0.0, max_range: float = 6.0,
+                     tall: float = 1.0) -> np.ndarray:
+    """Map-frame points (M x 3, M <= len(v)) where the pixels' rays meet the mapped walls;
+    pixels whose ray meets nothing within ``max_range`` are left out."""
+    g = occ.grid
+    if g is None or len(v) == 0:
+        return np.zeros((0, 3))
+    az, el = pixel_rays(np.asarray(v, float), np.asarray(u, float), camera, width, height)
+    ts = np.arange(0.1, max_range, g.resolution * 0.7)
+    x = camera.x + np.cos(az)[:, None] * ts[None]
+    y = camera.y + np.sin(az)[:, None] * ts[None]
+    z = camera.z - ground_z + np.tan(np.clip(el, -1.4, 1.4))[:, None] * ts[None]
+    r, c = g.to_index(np.stack([x, y], axis=-1))
+    inside = g.contains(r, c)
+    r, c = np.clip(r, 0, g.rows - 1), np.clip(c, 0, g.cols - 1)
+    top = occ.top[r, c]
+    stop = inside & occ.occupied()[r, c] & ((top >= tall) | (top >= z)) & (z > 0.0)
+    hit = stop.any(axis=1)
+    first = np.argmax(stop, axis=1)[hit]
+    k = np.flatnonzero(hit)
+    d = ts[first]
+    return np.column_stack([camera.x + np.cos(az[k]) * d, camera.y + np.sin(az[k]) * d,
+                            ground_z + z[k, first]])
