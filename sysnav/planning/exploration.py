@@ -7,6 +7,20 @@ sight. Stochastic greedy selection by coverage gain (gains updated as points are
 until the best gain falls below ``delta``; a TSP (LKH-3 through ``elkai``) orders the selection
 from the robot's position; this repeats K times and the cheapest tour wins. Surface points that
 a past pose already saw from within ``d_cover`` count as covered.
+
+Distances are geodesic on the robot's map (one Dijkstra sweep from the robot over the
+inflated cost grid, in a window around the room): a straight-line tour picks a viewpoint just
+behind a wall first and sends the robot round the building for it, then changes its mind at
+the next replan. Between two candidates the tour uses the larger of their straight-line
+distance and the difference of their path costs from the robot, a lower bound that the one
+sweep gives for free. The sweep crosses known-free space only (small holes closed): a
+candidate reachable only through unknown space is usually reachable only in the planner's
+optimism, round the outside of the building, and is dropped; unknown space is the frontier
+fallback's business. Viewpoints the base autonomy failed to reach are not offered again
+(``reject``), and the previous plan's first viewpoint wins near-ties (``stick``) so the robot
+does not dither between two equally good tours. The local horizon bounds the candidates
+while the robot is near the room; a room it has to travel to is planned over all of them, so
+it is not declared covered from afar.
 """
 
 from __future__ import annotations
@@ -36,8 +50,7 @@ class ExplorerConfig:
     resolution: float = 0.1
     window_margin: float = 3.0
     stick: float = 1.0
-    detour_factor: float = 1.5
-    detour_slack: float = 4.0
+    close_holes: int = 2
     reject_radius: float = 0.6
 
 
@@ -101,9 +114,11 @@ def tsp_order(points: np.ndarray, start: np.ndarray, from_start: np.ndarray | No
 
 
 def geodesic_from(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, robot: np.ndarray,
-                  radius: float, region: np.ndarray, margin: float) -> np.ndarray:
-    """Path cost (metres, weighted by clearance) from ``robot`` to every cell, inf where
-    unreachable; computed in a window around ``region`` and the robot, inf outside it."""
+                  radius: float, region: np.ndarray, margin: float, close_holes: int = 2
+                  ) -> np.ndarray:
+    """Path cost (metres, weighted by clearance) from ``robot`` to every cell through known
+    free space (holes up to ``close_holes`` cells closed), inf where unreachable; computed
+    in a window around ``region`` and the robot, inf outside it."""
     out = np.full(grid.shape, np.inf)
     rr, cc = np.nonzero(region)
     r, c = (int(v) for v in grid.to_index(robot))
@@ -113,7 +128,11 @@ def geodesic_from(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, robot:
     r0, c0 = max(min(rr.min(), r) - m, 0), max(min(cc.min(), c) - m, 0)
     r1 = min(max(rr.max(), r) + m + 1, grid.rows)
     c1 = min(max(cc.max(), c) + m + 1, grid.cols)
-    cost, _ = cost_grid(occupied[r0:r1, c0:c1], free[r0:r1, c0:c1], grid.resolution, radius)
+    win_free = free[r0:r1, c0:c1]
+    cost, _ = cost_grid(occupied[r0:r1, c0:c1], win_free, grid.resolution, radius)
+    if close_holes:
+        win_free = win_free | ndimage.binary_closing(win_free, iterations=close_holes)
+    cost[~win_free] = np.inf
     s = (r - r0, c - c0)
     esc = int(math.ceil(radius / grid.resolution)) + 2
     patch = cost[max(s[0] - esc, 0):s[0] + esc + 1, max(s[1] - esc, 0):s[1] + esc + 1]
@@ -160,13 +179,14 @@ class InRoomExplorer:
         step = max(1, int(round(cfg.candidate_spacing / grid.resolution)))
         lattice = np.zeros_like(ok)
         lattice[::step, ::step] = True
-        geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin)
+        geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin,
+                            cfg.close_holes)
         cr, cc = np.nonzero(ok & lattice & np.isfinite(geo))
         cand = grid.to_world(cr, cc)
-        euclid = np.linalg.norm(cand - robot, axis=1)
         cgeo = geo[cr, cc]
-        near = (euclid <= cfg.horizon) & \
-            (cgeo <= cfg.detour_factor * euclid + cfg.detour_slack)
+        near = np.linalg.norm(cand - robot, axis=1) <= cfg.horizon
+        if not near.any():
+            near[:] = True
         if len(self.rejected):
             gap = np.linalg.norm(cand[:, None] - self.rejected[None], axis=2).min(axis=1)
             near &= gap > cfg.reject_radius
