@@ -22,7 +22,7 @@ from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
-from sysnav.planning.targets import TargetManager, approach_pose
+from sysnav.planning.targets import APPROACH_TOLERANCE, TargetManager, approach_pose
 from sysnav.reasoning.goal import GoalParser
 from sysnav.reasoning.protocol import Reasoner
 from sysnav.scene.builder import SceneGraphBuilder, coverage_mask, realign
@@ -177,7 +177,7 @@ class SysNavAgent:
             if goal is None:
                 return self._reject(obs, node, "no approach pose")
             self._approach_goal = goal
-            self.nav.set_waypoint(goal)
+            self.nav.set_waypoint(goal, APPROACH_TOLERANCE)
         cmd = self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
         if self.nav.status == "reached":
             self.stop_reason = "stopped"
@@ -229,7 +229,8 @@ class SysNavAgent:
             mask = self.builder.dense_mask(room.mask, occ.grid)
             if self.builder.room_at(here) != rid and room.state == "unvisited":
                 return self._room_entry(room, mask, here)
-            plan = self.explorer.plan(occ.grid, occ.free(), occ.occupied(), mask, covered, here)
+            plan = self.explorer.plan(occ.grid, occ.free(), occ.blocked(self.body), mask,
+                                     covered, here)
             if len(plan.waypoints):
                 room.state = "exploring"
                 return plan.waypoints[0]

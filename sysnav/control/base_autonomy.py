@@ -47,6 +47,7 @@ class BaseAutonomy:
         self.local = LocalPlanner(body, local)
         self.motion = motion_module(body)
         self.waypoint: np.ndarray | None = None
+        self.tolerance = config.goal_tolerance
         self.status = "idle"
         self.path: np.ndarray | None = None
         self._planned_at = -1e9
@@ -58,7 +59,12 @@ class BaseAutonomy:
         self._scan_points: np.ndarray | None = None
         self._failed_plans = 0
 
-    def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None) -> None:
+    def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None,
+                     tolerance: float | None = None) -> None:
+        """Head for ``xy``; ``reached`` within ``tolerance`` (the configured goal tolerance
+        by default; an approach to a target asks for less, to stay inside the success
+        distance)."""
+        self.tolerance = self.config.goal_tolerance if tolerance is None else tolerance
         if xy is None:
             self.waypoint, self.status = None, "idle"
             return
@@ -146,7 +152,7 @@ class BaseAutonomy:
         if self.waypoint is None or self.status in ("idle", "reached", "stuck"):
             return Command()
         here = np.array([pose.x, pose.y])
-        if np.linalg.norm(self.waypoint - here) <= self.config.goal_tolerance:
+        if np.linalg.norm(self.waypoint - here) <= self.tolerance:
             self.status = "reached"
             return Command()
         self._bumps = self._bumps + 1 if bumped else max(0, self._bumps - 1)

@@ -8,7 +8,7 @@ middle of corridors and doorways.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -23,6 +23,7 @@ class PlannerConfig:
     clearance_weight: float = 2.0
     clearance_soft: float = 0.6
     margin: float = 0.05
+    tight_margin: float = -0.08
     window_margin: float = 8.0
 
 
@@ -43,8 +44,21 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
     """World-frame waypoints (N x 2) from ``start`` to ``goal``, or None if there is no route.
 
     Planning runs in a window around the two points; a start inside the inflated zone (the
-    robot brushed an obstacle) is allowed to leave it.
+    robot brushed an obstacle) is allowed to leave it. When no route keeps ``margin`` clear,
+    one more try inflates obstacles by the radius plus ``tight_margin`` (less than the
+    radius): a doorway that one stray occupied cell narrows by a few centimetres is then
+    still a route, and the local planner, which checks the real footprint against the live
+    scan, decides whether the robot fits (its squeeze tier creeps through such gaps).
     """
+    path = _plan(grid, blocked, known_free, start, goal, radius, cfg)
+    if path is None and cfg.tight_margin < cfg.margin:
+        path = _plan(grid, blocked, known_free, start, goal, radius,
+                     replace(cfg, margin=cfg.tight_margin))
+    return path
+
+
+def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np.ndarray,
+          goal: np.ndarray, radius: float, cfg: PlannerConfig) -> np.ndarray | None:
     pts = np.vstack([start, goal])
     lo = pts.min(0) - cfg.window_margin
     hi = pts.max(0) + cfg.window_margin

@@ -159,8 +159,9 @@ class InRoomExplorer:
              covered: np.ndarray, robot: np.ndarray) -> ExplorationPlan:
         """A coverage tour of the room's uncovered surface from the robot's position.
 
-        All masks are on ``grid``: ``room`` the room's mask, ``covered`` cells already seen
-        from within ``d_cover``."""
+        All masks are on ``grid``: ``occupied`` the cells the robot cannot stand in
+        (obstacles, and steps it cannot climb), ``room`` the room's mask, ``covered`` cells
+        already seen from within ``d_cover``."""
         cfg = self.config
         unknown = ~(free | occupied)
         grown = ndimage.binary_dilation(room, iterations=2)

@@ -19,6 +19,8 @@ from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
 
 APPROACH_DISTANCE = 0.5
+APPROACH_LIMIT = 0.75
+APPROACH_TOLERANCE = 0.15
 
 
 def object_info(node: ObjectNode, inst: ObjectInstance | None) -> ObjectInfo:
@@ -79,11 +81,16 @@ class TargetManager:
 def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
                   robot: np.ndarray, radius: float) -> np.ndarray | None:
     """The nearest free cell (to the robot) within the approach distance of the object's box
-    footprint, with line of sight to its centre."""
+    footprint, with line of sight to its centre.
+
+    When no such cell is within ``APPROACH_DISTANCE`` (a cup in the middle of a table: the
+    table's edge is 0.4 m from it, and the robot keeps its clearance from the edge), the
+    cells out to ``APPROACH_LIMIT`` are taken: with the base autonomy stopping within
+    ``APPROACH_TOLERANCE`` of the pose, that is still inside the 1 m success distance."""
     clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
     lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
     hi = np.asarray(node.center[:2]) + np.asarray(node.size[:2]) / 2
-    reach = APPROACH_DISTANCE + radius
+    reach = APPROACH_LIMIT + radius
     r0, c0 = grid.to_index(lo - reach)
     r1, c1 = grid.to_index(hi + reach)
     r0, c0 = max(int(r0), 0), max(int(c0), 0)
@@ -95,7 +102,7 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
     xy = grid.to_world(rr + r0, cc + c0)
     gap = np.linalg.norm(np.maximum(0, np.maximum(lo - xy, xy - hi)), axis=1)
     near = gap <= APPROACH_DISTANCE
-    xy = xy[near]
+    xy = xy[near] if near.any() else xy[gap <= APPROACH_LIMIT]
     if len(xy) == 0:
         return None
     centre = np.broadcast_to(np.asarray(node.center[:2]), xy.shape)
