@@ -19,7 +19,8 @@ from typing import Any, Callable
 import numpy as np
 
 BUDGETS = {"agent_step_ms": 20.0, "panorama_update_ms": 100.0, "map_update_ms": 10.0,
-           "graph_update_ms": 100.0, "local_planner_ms": 5.0, "exploration_plan_ms": None,
+           "fusion_update_ms": 50.0, "graph_update_ms": 100.0, "local_planner_ms": 5.0,
+           "exploration_plan_ms": None,
            "building_step_ratio": 2.0, "peak_memory_mb": 1024.0, "sim_realtime_factor": 10.0}
 SIM_SECONDS = 60.0
 
@@ -92,6 +93,7 @@ def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]
         obs = sim.step(cmd)
     t["agent"] = list(agent.log.step_ms)
     t["map"] = list(agent.perception.timings.map_ms)
+    t["fusion"] = list(agent.perception.timings.fusion_ms)
     t["peak_mb"] = [resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0]
     return t
 
@@ -134,6 +136,7 @@ def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
         "agent_step_ms": _stats(apt["agent"]),
         "panorama_update_ms": _stats(apt["pano"]),
         "map_update_ms": _stats(apt["map"]),
+        "fusion_update_ms": _stats(apt["fusion"]),
         "graph_update_ms": _stats(apt["graph"]),
         "local_planner_ms": _stats(apt["local"]),
         "exploration_plan_ms": _stats(apt["explore"]),

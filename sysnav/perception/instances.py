@@ -133,8 +133,9 @@ class InstanceFusion:
             return changed
         v, u, rng = project_to_panorama(points, panorama.pose, w, h)
         label = np.full(h * w, -1, dtype=np.int32)
-        for k, det in enumerate(detections):
-            label[det.mask.ravel()] = k
+        flat = [np.flatnonzero(det.mask) for det in detections]
+        for k, cells in enumerate(flat):
+            label[cells] = k
         point_label = label[v * w + u]
         order = np.argsort(point_label, kind="stable")
         bounds = np.searchsorted(point_label[order], np.arange(len(detections) + 1))
@@ -143,9 +144,8 @@ class InstanceFusion:
             idx = order[bounds[k]:bounds[k + 1]]
             pts, ranges = points[idx], rng[idx]
             if len(idx) < cfg.min_points and fallback is not None:
-                vv, uu = np.nonzero(det.mask)
-                step = max(1, len(vv) // cfg.fallback_pixels)
-                pts = fallback(vv[::step], uu[::step])
+                cells = flat[k][::max(1, len(flat[k]) // cfg.fallback_pixels)]
+                pts = fallback(cells // w, cells % w)
                 cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
                 ranges = np.linalg.norm(pts - cam, axis=1)
             if len(pts) < cfg.min_points:
@@ -155,7 +155,7 @@ class InstanceFusion:
                 continue
             lo, hi = np.percentile(pts, 2, axis=0), np.percentile(pts, 98, axis=0)
             target = self._match(det.category, lo, hi)
-            pixels = int(det.mask.sum())
+            pixels = len(flat[k])
             if target is None:
                 inst = ObjectInstance(f"obj_{self._next}", {det.category: det.confidence},
                                       _voxel_down(pts, cfg.voxel, cfg.max_points),
@@ -173,13 +173,14 @@ class InstanceFusion:
                 inst.misses = max(0, inst.misses - 1)
             if pixels > inst.best_pixels:
                 inst.best_pixels = pixels
-                inst.best_view = _crop(panorama.rgb, det.mask)
+                inst.best_view = _crop(panorama.rgb, det.mask, flat[k])
                 inst.best_image_id = panorama.image_id
             if panorama.image_id and panorama.image_id not in inst.seen_from:
                 inst.seen_from.append(panorama.image_id)
             matched.add(inst.id)
             changed.append(inst.id)
-        changed += self._misses(matched, points, rng)
+        cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
+        changed += self._misses(matched, points, rng, cam)
         return list(dict.fromkeys(changed))
 
     def _match(self, category: str, lo: np.ndarray, hi: np.ndarray) -> ObjectInstance | None:
@@ -195,17 +196,20 @@ class InstanceFusion:
                 best, best_d = inst, d
         return best
 
-    def _misses(self, matched: set[str], points: np.ndarray, rng: np.ndarray) -> list[str]:
+    def _misses(self, matched: set[str], points: np.ndarray, rng: np.ndarray,
+                camera: np.ndarray) -> list[str]:
         """Count a miss for each instance whose box the current points show, in range, that no
         detection matched; drop instances that keep failing to be confirmed."""
         cfg = self.config
-        dropped = []
+        dropped: list[str] = []
+        todo = [i for i in self.instances.values() if i.id not in matched and
+                _box_gap(i.lo, i.hi, camera, camera) <= cfg.check_range]
+        if not todo:
+            return dropped
         near = points[rng <= cfg.check_range]
         near = near[np.argsort(near[:, 0])]
         xs = near[:, 0]
-        for inst in list(self.instances.values()):
-            if inst.id in matched:
-                continue
+        for inst in todo:
             lo, hi = inst.lo - 0.05, inst.hi + 0.05
             a, b = np.searchsorted(xs, [lo[0], hi[0]])
             cand = near[a:b]
@@ -219,9 +223,10 @@ class InstanceFusion:
         return dropped
 
 
-def _crop(rgb: np.ndarray, mask: np.ndarray, pad: int = 4) -> np.ndarray:
-    """The mask's bounding box as RGBA, alpha 255 on the mask (the best-view image)."""
-    rows, cols = np.nonzero(mask)
+def _crop(rgb: np.ndarray, mask: np.ndarray, cells: np.ndarray, pad: int = 4) -> np.ndarray:
+    """The mask's bounding box as RGBA, alpha 255 on the mask (the best-view image);
+    ``cells`` are the mask's flat indices."""
+    rows, cols = np.divmod(cells, mask.shape[1])
     r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, rgb.shape[0])
     c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, rgb.shape[1])
     out = np.zeros((r1 - r0, c1 - c0, 4), dtype=np.uint8)
