@@ -152,3 +152,27 @@ def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_
             assert plan.squeeze
             clearance = np.min(np.linalg.norm(plan.path[:, None] - wall[None], axis=2))
             assert clearance >= body.radius + planner.cfg.squeeze_margin - 1e-9
+
+
+def test_a_robot_that_stays_put_is_reported_stuck_though_its_waypoint_keeps_changing():
+    """A wedged robot (its pose never changes) whose mid level hands a slightly different
+    viewpoint every 2 s, which resets the progress check each time: after the still window
+    the base autonomy says ``stuck``, so the mid level can give the viewpoint up."""
+    world = corridor(8.0, 2.4)
+    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(sim.body))
+    nav = BaseAutonomy(sim.body)
+    obs = sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
+    origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
+    occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
+    window = nav.config.still_window
+    t, stuck_at = 0.0, None
+    while t < 2 * window:
+        if round(t * 10) % 20 == 0:
+            nav.set_waypoint(np.array([6.0, 1.0 + 0.2 * ((round(t * 10) // 20) % 2)]))
+        nav.step(obs.pose, occ, t, False, obs.lidar)
+        if nav.status == "stuck":
+            stuck_at = t
+            break
+        t += 0.1
+    assert stuck_at is not None and 0.9 * window <= stuck_at <= window + 0.5

@@ -22,7 +22,8 @@ from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
-from sysnav.planning.targets import APPROACH_TOLERANCE, TargetManager, approach_pose
+from sysnav.planning.targets import (APPROACH_TOLERANCE, TargetManager, approach_pose,
+                                     closer_pose)
 from sysnav.reasoning.goal import GoalParser
 from sysnav.reasoning.protocol import Reasoner
 from sysnav.scene.builder import SceneGraphBuilder, coverage_mask, realign
@@ -73,6 +74,8 @@ class SysNavAgent:
         self.targets = TargetManager(self.reasoner, goal)
         self.mode = "explore"
         self.target: str | None = None
+        self._approach_goal: np.ndarray | None = None
+        self._approach_final = True
         self.stop_reason: str | None = None
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
@@ -174,11 +177,20 @@ class SysNavAgent:
             self._plan_at = obs.t
             goal = approach_pose(occ.grid, occ.free(), occ.occupied(), node, here,
                                  self.body.radius)
+            self._approach_final = goal is not None
             if goal is None:
-                return self._reject(obs, node, "no approach pose")
+                # Seen from afar, the floor round the object is not mapped yet: head for
+                # its unmapped surroundings and look again.
+                goal = closer_pose(occ.grid, occ.free(), occ.occupied(), node, here,
+                                   self.body.radius)
+                if goal is None or np.linalg.norm(goal - here) < 0.5:
+                    return self._reject(obs, node, "no approach pose")
             self._approach_goal = goal
-            self.nav.set_waypoint(goal, APPROACH_TOLERANCE)
+            self.nav.set_waypoint(goal, APPROACH_TOLERANCE if self._approach_final else None)
         cmd = self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+        if self.nav.status == "reached" and not self._approach_final:
+            self._plan_at = -1e9
+            return Command()
         if self.nav.status == "reached":
             self.stop_reason = "stopped"
             self._event(obs.t, f"stop at {node.id}")
@@ -191,6 +203,7 @@ class SysNavAgent:
         node.rejected = True
         self.targets.verdicts[node.id] = False
         self._event(obs.t, f"reject {node.id}: {why}")
+        self.nav.set_waypoint(None)
         self.mode, self.target = "explore", None
         self._plan_at = -1e9
         return Command()

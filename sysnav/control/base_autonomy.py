@@ -9,6 +9,7 @@ off and replan; after repeated recoveries report ``stuck``.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -35,6 +36,8 @@ class AutonomyConfig:
     plan_attempts: int = 5
     creep_speed: float = 0.15
     creep_lookahead: float = 0.25
+    still_window: float = 15.0
+    still_radius: float = 0.4
 
 
 class BaseAutonomy:
@@ -58,6 +61,7 @@ class BaseAutonomy:
         self.local_plan = None
         self._scan_points: np.ndarray | None = None
         self._failed_plans = 0
+        self._track: deque[tuple[float, float, float]] = deque()
 
     def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None,
                      tolerance: float | None = None) -> None:
@@ -155,6 +159,9 @@ class BaseAutonomy:
         if np.linalg.norm(self.waypoint - here) <= self.tolerance:
             self.status = "reached"
             return Command()
+        if self._still(here, t):
+            self.status = "stuck"
+            return Command()
         self._bumps = self._bumps + 1 if bumped else max(0, self._bumps - 1)
         if t < self._backoff_until:
             return self._backoff(pose, occ)
@@ -196,6 +203,23 @@ class BaseAutonomy:
             # holonomic base need not face its way, so it turns less the tighter the space.
             cmd = replace(cmd, wz=cmd.wz * (0.0 if plan.squeeze else scale))
         return cmd
+
+    def _still(self, here: np.ndarray, t: float) -> bool:
+        """The robot has stayed within ``still_radius`` for ``still_window`` seconds while
+        trying to move. Unlike the progress check this survives new waypoints: a mid level
+        that hands a slightly different viewpoint every replan would otherwise reset the
+        progress check forever while the robot rocks in place."""
+        cfg = self.config
+        self._track.append((t, float(here[0]), float(here[1])))
+        while self._track and self._track[0][0] < t - cfg.still_window:
+            self._track.popleft()
+        if self._track[-1][0] - self._track[0][0] < cfg.still_window * 0.95:
+            return False
+        xy = np.array([(x, y) for _, x, y in self._track])
+        if np.linalg.norm(xy - xy[-1], axis=1).max() >= cfg.still_radius:
+            return False
+        self._track.clear()
+        return True
 
     def _turn(self, bearing: float) -> Command:
         """Turn in place toward a bearing (robots that cannot move sideways)."""

@@ -80,13 +80,15 @@ class TargetManager:
 
 def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
                   robot: np.ndarray, radius: float) -> np.ndarray | None:
-    """The nearest free cell (to the robot) within the approach distance of the object's box
-    footprint, with line of sight to its centre.
+    """The nearest free cell (to the robot) near the object's box footprint with line of
+    sight to its centre, trying looser tiers in turn.
 
-    When no such cell is within ``APPROACH_DISTANCE`` (a cup in the middle of a table: the
-    table's edge is 0.4 m from it, and the robot keeps its clearance from the edge), the
-    cells out to ``APPROACH_LIMIT`` are taken: with the base autonomy stopping within
-    ``APPROACH_TOLERANCE`` of the pose, that is still inside the 1 m success distance."""
+    First within ``APPROACH_DISTANCE`` with a comfortable clearance; then out to
+    ``APPROACH_LIMIT`` (a cup in the middle of a table: its edge is 0.4 m from the cup, and
+    the robot keeps its clearance from the edge); then with a clearance the local planner's
+    squeeze tier still drives (an armchair wedged between a sofa and a cabinet). With the
+    base autonomy stopping within ``APPROACH_TOLERANCE`` of the pose, every tier is inside
+    the 1 m success distance."""
     clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
     lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
     hi = np.asarray(node.center[:2]) + np.asarray(node.size[:2]) / 2
@@ -95,17 +97,27 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
     r1, c1 = grid.to_index(hi + reach)
     r0, c0 = max(int(r0), 0), max(int(c0), 0)
     r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
-    ok = free[r0:r1, c0:c1] & (clearance[r0:r1, c0:c1] > radius + 0.08)
-    rr, cc = np.nonzero(ok)
+    rr, cc = np.nonzero(free[r0:r1, c0:c1])
     if len(rr) == 0:
         return None
     xy = grid.to_world(rr + r0, cc + c0)
+    room = clearance[rr + r0, cc + c0] - radius
     gap = np.linalg.norm(np.maximum(0, np.maximum(lo - xy, xy - hi)), axis=1)
-    near = gap <= APPROACH_DISTANCE
-    xy = xy[near] if near.any() else xy[gap <= APPROACH_LIMIT]
-    if len(xy) == 0:
-        return None
-    centre = np.broadcast_to(np.asarray(node.center[:2]), xy.shape)
-    vis = line_of_sight(free | ~occupied, grid, xy, centre, grid.resolution * 0.8)
-    xy = xy[vis] if vis.any() else xy
-    return xy[int(np.argmin(np.linalg.norm(xy - robot, axis=1)))]
+    for limit, margin in ((APPROACH_DISTANCE, 0.08), (APPROACH_LIMIT, 0.08),
+                          (APPROACH_LIMIT, 0.05)):
+        ok = (gap <= limit) & (room > margin)
+        if not ok.any():
+            continue
+        pts = xy[ok]
+        centre = np.broadcast_to(np.asarray(node.center[:2]), pts.shape)
+        vis = line_of_sight(free | ~occupied, grid, pts, centre, grid.resolution * 0.8)
+        pts = pts[vis] if vis.any() else pts
+        return pts[int(np.argmin(np.linalg.norm(pts - robot, axis=1)))]
+    return None
+
+def closer_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
+                robot: np.ndarray, radius: float) -> np.ndarray | None:
+    """Where to go when no approach pose is mapped yet (the object was seen from afar, or
+    over a wall): the nearest cell of the approach ring that is not known to be blocked,
+    unknown ones included. Driving there maps the floor round the object."""
+    return approach_pose(grid, free | ~occupied, occupied, node, robot, radius)
