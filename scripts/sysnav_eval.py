@@ -2,7 +2,7 @@
 SR, SPL, SPT and AT, optionally beside the --no-early-stop and oracle-reasoner ablations.
 
 Run: ``python scripts/sysnav_eval.py [--episodes 50] [--workers 2] [--ablations]
-[--out DIR]``. One hard episode per generated apartment (seeds from ``--seed``); each runs as
+[--variants default,no-early-stop,oracle] [--out DIR]``. One hard episode per generated apartment (seeds from ``--seed``); each runs as
 an ``EvalJob`` through the evaluation layer's local executor, the same path as
 ``sysnav eval``, so a worker that dies costs only its episode. With ``--out``, every result
 line is appended to ``DIR/VARIANT.jsonl`` the moment it arrives.
@@ -57,8 +57,15 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2000)
     ap.add_argument("--ablations", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--variants", default=None,
+                    help=f"comma-separated subset of {', '.join(VARIANTS)}")
     args = ap.parse_args()
     variants = ["default"] + (["no-early-stop", "oracle"] if args.ablations else [])
+    if args.variants:
+        variants = args.variants.split(",")
+        unknown = [v for v in variants if v not in VARIANTS]
+        if unknown:
+            ap.error(f"unknown variant {unknown[0]!r}; choose from {', '.join(VARIANTS)}")
     t0 = time.perf_counter()
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
