@@ -17,6 +17,9 @@ from skimage.graph import MCP_Geometric
 from sysnav.grid import GridSpec
 
 
+ESCAPE_COST = 50.0
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     unknown_cost: float = 3.0
@@ -79,17 +82,30 @@ def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np
     if g is None:
         return None
     escape = int(np.ceil((radius + cfg.margin) / grid.resolution)) + 1
-    r_lo, c_lo = max(s[0] - escape, 0), max(s[1] - escape, 0)
-    patch = cost[r_lo:s[0] + escape + 1, c_lo:s[1] + escape + 1]
-    patch[~np.isfinite(patch)] = 50.0
-    mcp = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0))
-    cum, _ = mcp.find_costs([s], [g])
+    cum, mcp = sweep_from(cost, s, escape, [g])
     if not np.isfinite(cum[g]):
         return None
     cells = np.asarray(mcp.traceback(g))
     xy = grid.to_world(cells[:, 0] + r0, cells[:, 1] + c0)
     xy[0] = start
     return xy
+
+
+def sweep_from(cost: np.ndarray, start: tuple[int, int], escape: int,
+               ends: list[tuple[int, int]] | None = None) -> tuple[np.ndarray, MCP_Geometric]:
+    """Dijkstra path costs from ``start`` over ``cost`` (inf: impassable), stopping early
+    once ``ends`` are reached, and the search for tracing paths back.
+
+    A robot that brushed an obstacle starts inside the inflated zone; so that it may leave
+    it, impassable cells within ``escape`` cells of the start cost ``ESCAPE_COST`` instead
+    (``cost`` is changed in place). Shared by the global planner, the explorer's sweep and
+    the frontier search, so all three agree on what is reachable."""
+    r_lo, c_lo = max(start[0] - escape, 0), max(start[1] - escape, 0)
+    patch = cost[r_lo:start[0] + escape + 1, c_lo:start[1] + escape + 1]
+    patch[~np.isfinite(patch)] = ESCAPE_COST
+    mcp = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0))
+    cum, _ = mcp.find_costs([start], ends)
+    return cum, mcp
 
 
 def _nearest_passable(cost: np.ndarray, cell: tuple[int, int], reach: int

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from skimage.graph import MCP_Geometric
 
-from sysnav.control.global_planner import cost_grid
+from sysnav.control.global_planner import cost_grid, sweep_from
 from sysnav.grid import GridSpec
 
 
@@ -44,10 +43,7 @@ def frontier_clusters(grid: GridSpec, free: np.ndarray, blocked: np.ndarray, kno
     cost, _ = cost_grid(blocked, free, grid.resolution, radius)
     r, c = grid.to_index(robot)
     r, c = int(np.clip(r, 0, grid.rows - 1)), int(np.clip(c, 0, grid.cols - 1))
-    near = cost[max(r - 3, 0):r + 4, max(c - 3, 0):c + 4]
-    near[~np.isfinite(near)] = 50.0  # a robot brushing a wall may still leave it
-    mcp = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0))
-    dist, _ = mcp.find_costs([(r, c)])
+    dist, _ = sweep_from(cost, (r, c), 3)
     dist = dist * grid.resolution
     rr, cc = np.nonzero(frontier & np.isfinite(dist) & (sizes[labels] >= min_cells))
     if not len(rr):
