@@ -279,11 +279,7 @@ class SysNavAgent:
             return None
         xy = occ.grid.to_world(rr, cc)
         d = np.linalg.norm(xy - here, axis=1)
-        far = d > 1.0
-        failed = self.explorer.rejected
-        if len(failed):
-            far &= np.linalg.norm(xy[:, None] - failed[None], axis=2).min(axis=1) > \
-                self.explorer.config.reject_radius
+        far = (d > 1.0) & ~self.explorer.near_rejected(xy)
         if not far.any():
             return None
         return xy[far][int(np.argmin(d[far]))]

@@ -31,9 +31,8 @@ from dataclasses import dataclass
 import elkai
 import numpy as np
 from scipy import ndimage
-from skimage.graph import MCP_Geometric
 
-from sysnav.control.global_planner import cost_grid
+from sysnav.control.global_planner import cost_grid, sweep_from
 from sysnav.grid import GridSpec
 
 
@@ -133,11 +132,7 @@ def geodesic_from(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, robot:
     if close_holes:
         win_free = win_free | ndimage.binary_closing(win_free, iterations=close_holes)
     cost[~win_free] = np.inf
-    s = (r - r0, c - c0)
-    esc = int(math.ceil(radius / grid.resolution)) + 2
-    patch = cost[max(s[0] - esc, 0):s[0] + esc + 1, max(s[1] - esc, 0):s[1] + esc + 1]
-    patch[~np.isfinite(patch)] = 50.0  # a robot brushing a wall may still leave it
-    dist, _ = MCP_Geometric(np.where(np.isfinite(cost), cost, -1.0)).find_costs([s])
+    dist, _ = sweep_from(cost, (r - r0, c - c0), int(math.ceil(radius / grid.resolution)) + 2)
     out[r0:r1, c0:c1] = dist * grid.resolution
     return out
 
@@ -154,6 +149,13 @@ class InRoomExplorer:
     def reject(self, xy: np.ndarray) -> None:
         """The base autonomy could not reach ``xy``: offer no viewpoint near it again."""
         self.rejected = np.vstack([self.rejected, np.asarray(xy, dtype=float)[None]])
+
+    def near_rejected(self, xy: np.ndarray) -> np.ndarray:
+        """For points (N x 2): whether each lies within ``reject_radius`` of a rejected one."""
+        if not len(self.rejected) or not len(xy):
+            return np.zeros(len(xy), dtype=bool)
+        gap = np.linalg.norm(xy[:, None] - self.rejected[None], axis=2).min(axis=1)
+        return gap <= self.config.reject_radius
 
     def plan(self, grid: GridSpec, free: np.ndarray, occupied: np.ndarray, room: np.ndarray,
              covered: np.ndarray, robot: np.ndarray) -> ExplorationPlan:
@@ -188,9 +190,7 @@ class InRoomExplorer:
         near = np.linalg.norm(cand - robot, axis=1) <= cfg.horizon
         if not near.any():
             near[:] = True
-        if len(self.rejected):
-            gap = np.linalg.norm(cand[:, None] - self.rejected[None], axis=2).min(axis=1)
-            near &= gap > cfg.reject_radius
+        near &= ~self.near_rejected(cand)
         cand, cgeo = cand[near], cgeo[near]
         if len(cand) == 0:
             return ExplorationPlan(np.zeros((0, 2)), [], len(sr), 0.0)
