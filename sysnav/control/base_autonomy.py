@@ -9,7 +9,6 @@ off and replan; after repeated recoveries report ``stuck``.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -61,7 +60,7 @@ class BaseAutonomy:
         self.local_plan = None
         self._scan_points: np.ndarray | None = None
         self._failed_plans = 0
-        self._track: deque[tuple[float, float, float]] = deque()
+        self._anchor: tuple[float, np.ndarray] | None = None
 
     def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None,
                      tolerance: float | None = None) -> None:
@@ -154,10 +153,12 @@ class BaseAutonomy:
         sensor; without it the map's occupied cells are used."""
         self._scan_points = scan
         if self.waypoint is None or self.status in ("idle", "reached", "stuck"):
+            self._anchor = None
             return Command()
         here = np.array([pose.x, pose.y])
         if np.linalg.norm(self.waypoint - here) <= self.tolerance:
             self.status = "reached"
+            self._anchor = None
             return Command()
         if self._still(here, t):
             self.status = "stuck"
@@ -205,20 +206,17 @@ class BaseAutonomy:
         return cmd
 
     def _still(self, here: np.ndarray, t: float) -> bool:
-        """The robot has stayed within ``still_radius`` for ``still_window`` seconds while
-        trying to move. Unlike the progress check this survives new waypoints: a mid level
-        that hands a slightly different viewpoint every replan would otherwise reset the
-        progress check forever while the robot rocks in place."""
+        """The robot has stayed within ``still_radius`` of one spot for ``still_window``
+        seconds while trying to move. Unlike the progress check this survives new
+        waypoints: a mid level that hands a slightly different viewpoint every replan would
+        otherwise reset the progress check forever while the robot rocks in place."""
         cfg = self.config
-        self._track.append((t, float(here[0]), float(here[1])))
-        while self._track and self._track[0][0] < t - cfg.still_window:
-            self._track.popleft()
-        if self._track[-1][0] - self._track[0][0] < cfg.still_window * 0.95:
+        if self._anchor is None or np.linalg.norm(here - self._anchor[1]) >= cfg.still_radius:
+            self._anchor = (t, here.copy())
             return False
-        xy = np.array([(x, y) for _, x, y in self._track])
-        if np.linalg.norm(xy - xy[-1], axis=1).max() >= cfg.still_radius:
+        if t - self._anchor[0] < cfg.still_window:
             return False
-        self._track.clear()
+        self._anchor = None
         return True
 
     def _turn(self, bearing: float) -> Command:
