@@ -12,7 +12,7 @@ from sysnav.perception.detector import CONFUSABLE
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pipeline import Perception
-from sysnav.perception.projection import project_to_panorama
+from sysnav.perception.projection import pixel_rays, project_to_panorama
 from sysnav.sim.sensors import PanoramaSpec, panorama_angles
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
@@ -202,3 +202,19 @@ def test_a_picture_above_the_lidar_beams_gets_its_points_from_the_map():
     pics = [o for o in perc.fusion.confirmed() if o.category == "picture"]
     assert len(pics) == 1
     assert np.linalg.norm(pics[0].center - np.array([5.92, 2.0, 1.65])) < 0.3
+
+
+def test_pixel_rays_invert_the_projection():
+    """Points projected into the panorama and turned back into rays point the same way
+    (within one pixel), so depth from the map lands where the pixel looks."""
+    rng = np.random.default_rng(4)
+    cam = Pose(1.0, -2.0, 1.05, 0.7)
+    pts = np.array([cam.x, cam.y, cam.z]) + rng.uniform(-5.0, 5.0, (200, 3))
+    v, u, _ = project_to_panorama(pts, cam, 1024, 512)
+    az, el = pixel_rays(v, u, cam, 1024, 512)
+    rel = pts - np.array([cam.x, cam.y, cam.z])
+    true_az = np.arctan2(rel[:, 1], rel[:, 0])
+    true_el = np.arcsin(rel[:, 2] / np.linalg.norm(rel, axis=1))
+    pixel = 2 * np.pi / 1024
+    assert np.abs(np.angle(np.exp(1j * (az - true_az)))).max() <= pixel
+    assert np.abs(el - true_el).max() <= np.pi / 512

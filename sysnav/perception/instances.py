@@ -132,6 +132,7 @@ class InstanceFusion:
         if len(points) == 0:
             return changed
         v, u, rng = project_to_panorama(points, panorama.pose, w, h)
+        cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
         label = np.full(h * w, -1, dtype=np.int32)
         flat = [np.flatnonzero(det.mask) for det in detections]
         for k, cells in enumerate(flat):
@@ -146,7 +147,6 @@ class InstanceFusion:
             if len(idx) < cfg.min_points and fallback is not None:
                 cells = flat[k][::max(1, len(flat[k]) // cfg.fallback_pixels)]
                 pts = fallback(cells // w, cells % w)
-                cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
                 ranges = np.linalg.norm(pts - cam, axis=1)
             if len(pts) < cfg.min_points:
                 continue
@@ -179,7 +179,6 @@ class InstanceFusion:
                 inst.seen_from.append(panorama.image_id)
             matched.add(inst.id)
             changed.append(inst.id)
-        cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
         changed += self._misses(matched, points, rng, cam)
         return list(dict.fromkeys(changed))
 

@@ -13,20 +13,11 @@ camera pose are read, so this works the same on a real robot.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from sysnav.perception.mapping import OccupancyMap
+from sysnav.perception.projection import pixel_rays
 from sysnav.types import Pose
-
-
-def pixel_rays(v: np.ndarray, u: np.ndarray, camera: Pose, width: int, height: int
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """World azimuth and elevation of pixels (DESIGN.md section 2)."""
-    az = math.pi - 2 * math.pi * (u + 0.5) / width + camera.yaw
-    el = math.pi / 2 - math.pi * (v + 0.5) / height
-    return az, el
 
 
 def map_depth_points(occ: OccupancyMap, camera: Pose, v: np.ndarray, u: np.ndarray,

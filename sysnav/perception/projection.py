@@ -23,3 +23,12 @@ def project_to_panorama(points: np.ndarray, camera: Pose, width: int, height: in
     u = np.floor(np.mod(math.pi - az, 2 * math.pi) / (2 * math.pi) * width).astype(np.int64)
     v = np.floor((math.pi / 2 - el) / math.pi * height).astype(np.int64)
     return np.clip(v, 0, height - 1), np.clip(u, 0, width - 1), rng
+
+
+def pixel_rays(v: np.ndarray, u: np.ndarray, camera: Pose, width: int, height: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """World azimuth and elevation of pixel rows ``v`` and columns ``u`` (the camera model
+    that ``project_to_panorama`` inverts)."""
+    az = math.pi - 2 * math.pi * (np.asarray(u, float) + 0.5) / width + camera.yaw
+    el = math.pi / 2 - math.pi * (np.asarray(v, float) + 0.5) / height
+    return az, el
