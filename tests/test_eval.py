@@ -196,8 +196,8 @@ def test_bench_json_reports_every_budget_of_the_design():
     res = sysnav("bench", "--json", "--seconds", "4")
     assert res.returncode == 0, res.stderr[-2000:]
     out = json.loads(res.stdout)
-    for key in ("agent_step_ms", "panorama_update_ms", "map_update_ms", "graph_update_ms",
-                "local_planner_ms", "exploration_plan_ms"):
+    for key in ("agent_step_ms", "panorama_update_ms", "map_update_ms", "fusion_update_ms",
+                "graph_update_ms", "local_planner_ms", "exploration_plan_ms"):
         assert set(out[key]) >= {"mean", "p95"} and out[key]["n"] > 0, key
     for key in ("building_step_ratio", "peak_memory_mb", "sim_realtime_factor"):
         assert isinstance(out[key], float) and out[key] > 0, key
