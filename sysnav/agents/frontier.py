@@ -44,13 +44,11 @@ class FrontierAgent(SysNavAgent):
             return
         if self.mode == "approach" and self.target in self.builder.graph.objects:
             return
-        cands = self.targets.candidates(self.builder.graph)
+        cands = self.targets.candidates(self.builder.graph, obs.t)
         if cands:
             node = min(cands, key=lambda o: float(np.linalg.norm(np.asarray(o.center[:2]) -
                                                                  here)))
-            self.mode, self.target = "approach", node.id
-            self._approach_goal = None
-            self._event(obs.t, f"first detection {node.id} ({node.category})")
+            self._select_target(obs, node, f"first detection {node.id} ({node.category})")
 
     def _frontiers(self, here: np.ndarray) -> list[Frontier]:
         occ = self.perception.map

@@ -2,9 +2,10 @@
 
 Per step: perception updates the map (and, at panorama rate, detections and instances); the
 scene graph takes viewpoints at panorama rate and re-segments rooms once a second; a candidate
-target, once its constraints hold, is approached and the agent stops within reach; otherwise
-the room policy decides which room to explore (early stop, room query) and the in-room
-explorer hands the next coverage viewpoint to the base autonomy.
+target, once its constraints hold, is approached, looked at again from within reach, and the
+agent stops if it still reads as the goal (one with no way to it yet is put off and tried
+again later); otherwise the room policy decides which room to explore (early stop, room
+query) and the in-room explorer hands the next coverage viewpoint to the base autonomy.
 """
 
 from __future__ import annotations
@@ -22,11 +23,12 @@ from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
-from sysnav.planning.targets import (APPROACH_TOLERANCE, TargetManager, approach_pose,
-                                     closer_pose)
+from sysnav.planning.targets import (TargetManager, approach_pose, box_gap, closer_pose,
+                                     in_reach, stop_tolerance)
 from sysnav.reasoning.goal import GoalParser
 from sysnav.reasoning.protocol import Reasoner
 from sysnav.scene.builder import SceneGraphBuilder, coverage_mask, realign
+from sysnav.scene.graph import ObjectNode
 from sysnav.types import Command, Goal, Observation
 
 
@@ -38,6 +40,8 @@ class AgentConfig:
     plan_period: float = 2.0
     d_cover: float = 3.0
     warmup: float = 3.0
+    approach_patience: float = 30.0
+    confirm_views: int = 3
     seed: int = 0
 
 
@@ -76,6 +80,9 @@ class SysNavAgent:
         self.target: str | None = None
         self._approach_goal: np.ndarray | None = None
         self._approach_final = True
+        self._closest = (np.inf, 0.0)
+        self._confirm_from: tuple[int, float] | None = None
+        self._panoramas = 0
         self.stop_reason: str | None = None
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
@@ -122,6 +129,7 @@ class SysNavAgent:
         upd = self.perception.update(obs)
         occ = self.perception.map
         if upd.panorama:
+            self._panoramas += 1
             tp = time.perf_counter()
             self.builder.maybe_add_viewpoint(obs.pose, obs.panorama, occ)
             self._update_seen(obs)
@@ -154,55 +162,103 @@ class SysNavAgent:
             return
         g = self.builder.graph
         insts = self.perception.fusion.instances
-        cands = sorted(self.targets.candidates(g),
+        cands = sorted(self.targets.candidates(g, obs.t),
                        key=lambda o: np.linalg.norm(np.asarray(o.center[:2]) - here))
         for node in cands:
             verdict = self.targets.verify(node, g, insts)
             if verdict:
-                self.mode, self.target = "approach", node.id
-                self._approach_goal = None
-                self._event(obs.t, f"target candidate {node.id} ({node.category})")
+                self._select_target(obs, node, f"target candidate {node.id} ({node.category})")
                 return
         if self.mode == "approach":
             self.mode, self.target = "explore", None
+
+    def _select_target(self, obs: Observation, node: ObjectNode, event: str) -> None:
+        self.mode, self.target = "approach", node.id
+        self._approach_goal = None
+        self._closest, self._confirm_from = (np.inf, obs.t), None
+        self._event(obs.t, event)
 
     def _approach(self, obs: Observation, here: np.ndarray) -> Command:
         g = self.builder.graph
         node = g.objects.get(self.target or "")
         occ = self.perception.map
         if node is None:
-            self.mode, self.target = "explore", None
+            self.mode, self.target, self._confirm_from = "explore", None, None
             return self._explore(obs, here)
+        if self._confirm_from is not None:
+            return self._confirm(obs, node)
         if self._approach_goal is None or obs.t - self._plan_at >= self.config.plan_period:
             self._plan_at = obs.t
             goal = approach_pose(occ.grid, occ.free(), occ.occupied(), node, here,
-                                 self.body.radius)
+                                 self.body.radius, occ.top)
             self._approach_final = goal is not None
             if goal is None:
                 # Seen from afar, the floor round the object is not mapped yet: head for
                 # its unmapped surroundings and look again.
+                seen = [g.viewpoints[v].position[:2] for v, o in g.viewpoint_objects
+                        if o == node.id and v in g.viewpoints]
                 goal = closer_pose(occ.grid, occ.free(), occ.occupied(), node, here,
-                                   self.body.radius)
+                                   self.body.radius, occ.top, np.array(seen).reshape(-1, 2))
                 if goal is None or np.linalg.norm(goal - here) < 0.5:
-                    return self._reject(obs, node, "no approach pose")
+                    return self._put_off(obs, node, "no approach pose")
             self._approach_goal = goal
-            self.nav.set_waypoint(goal, APPROACH_TOLERANCE if self._approach_final else None)
+            self.nav.set_waypoint(goal, stop_tolerance(node, goal) if self._approach_final
+                                  else None)
+        gap = float(box_gap(node, here[None])[0])
+        if gap < self._closest[0] - 0.2:
+            self._closest = (gap, obs.t)
+        elif obs.t - self._closest[1] > self.config.approach_patience:
+            return self._put_off(obs, node, "no progress")
         cmd = self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
         if self.nav.status == "reached" and not self._approach_final:
             self._plan_at = -1e9
             return Command()
-        if self.nav.status == "reached":
-            self.stop_reason = "stopped"
-            self._event(obs.t, f"stop at {node.id}")
-            return Command.halt()
-        if self.nav.status in ("stuck", "unreachable"):
-            return self._reject(obs, node, self.nav.status)
+        if self.nav.status == "reached" or (
+                self._approach_final and in_reach(occ.grid, occ.free(), occ.occupied(),
+                                                  occ.top, node, here, self._approach_goal)):
+            return self._confirm(obs, node)
+        if self.nav.status in ("unreachable", "stuck"):
+            return self._put_off(obs, node, self.nav.status)
         return cmd
 
-    def _reject(self, obs: Observation, node, why: str) -> Command:
+    def _confirm(self, obs: Observation, node: ObjectNode) -> Command:
+        """Stand still for up to ``confirm_views`` more panoramas, close up, and stop once
+        the instance is detected again and still reads as the goal category. A picture
+        taken for a mirror from across the room is seen for what it is from here (labels
+        are fused per instance); a false detection on a bare wall is not detected again."""
+        if self._confirm_from is None:
+            self._confirm_from = (self._panoramas, obs.t)
+            return Command()
+        start_views, start_t = self._confirm_from
+        inst = self.perception.fusion.instances.get(node.id)
+        if inst is not None and inst.category != self.goal.category:
+            return self._reject(obs, node, f"seen close up as {inst.category}")
+        if inst is None or inst.last_seen < start_t:
+            if self._panoramas - start_views < self.config.confirm_views and \
+                    obs.t - start_t < 3.0 * self.config.confirm_views:
+                return Command()
+            return self._reject(obs, node, "not seen again close up")
+        self._confirm_from = None
+        self.stop_reason = "stopped"
+        self._event(obs.t, f"stop at {node.id}")
+        return Command.halt()
+
+    def _put_off(self, obs: Observation, node: ObjectNode, why: str) -> Command:
+        """A candidate the robot found no way to, or got stuck on the way to, is tried again
+        later (the map will have grown); one that still fails after a few tries is
+        rejected."""
+        if not self.targets.defer(node, obs.t):
+            return self._reject(obs, node, why)
+        return self._resume_search(obs, f"put off {node.id}: {why}")
+
+    def _reject(self, obs: Observation, node: ObjectNode, why: str) -> Command:
         node.rejected = True
         self.targets.verdicts[node.id] = False
-        self._event(obs.t, f"reject {node.id}: {why}")
+        return self._resume_search(obs, f"reject {node.id}: {why}")
+
+    def _resume_search(self, obs: Observation, event: str) -> Command:
+        self._event(obs.t, event)
+        self._confirm_from = None
         self.nav.set_waypoint(None)
         self.mode, self.target = "explore", None
         self._plan_at = -1e9
@@ -222,6 +278,10 @@ class SysNavAgent:
             if waypoint is None and obs.t < self.config.warmup:
                 self._plan_at = -1e9
                 return Command(wz=0.5 * self.body.max_wz)
+            if waypoint is None and self.targets.release(obs.t):
+                self._event(obs.t, "nothing left to explore: retry put-off candidates")
+                self._graph_at = -1e9
+                return Command()
             if waypoint is None:
                 self.stop_reason = "gave_up"
                 self._event(obs.t, "nothing left to explore")

@@ -18,9 +18,12 @@ from sysnav.reasoning.protocol import ObjectInfo, Reasoner
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
 
-APPROACH_DISTANCE = 0.5
-APPROACH_LIMIT = 0.75
-APPROACH_TOLERANCE = 0.15
+REACH = 0.9
+APPROACH_MARGINS = (0.08, 0.05)
+DETOUR_WEIGHT = 0.15
+DEFER_S = 8.0
+TALL = 1.0
+MAX_DEFERS = 3
 
 
 def object_info(node: ObjectNode, inst: ObjectInstance | None) -> ObjectInfo:
@@ -34,10 +37,34 @@ class TargetManager:
         self.reasoner = reasoner
         self.goal = goal
         self.verdicts: dict[str, bool] = {}
+        self.deferred: dict[str, tuple[float, int]] = {}
 
-    def candidates(self, graph: SceneGraph) -> list[ObjectNode]:
+    def candidates(self, graph: SceneGraph, t: float = float("inf")) -> list[ObjectNode]:
+        """Unrejected instances of the goal category, less those deferred past ``t``."""
         return [o for o in graph.objects.values()
-                if not o.rejected and o.category == self.goal.category]
+                if not o.rejected and o.category == self.goal.category
+                and self.deferred.get(o.id, (-np.inf, 0))[0] <= t]
+
+    def defer(self, node: ObjectNode, t: float) -> bool:
+        """Put off a candidate the robot cannot reach yet (seen through a doorway into a
+        room whose entrance is not mapped): the search goes on and the approach is tried
+        again after ``DEFER_S``. Returns False, and the candidate is rejected, once it has
+        been put off ``MAX_DEFERS`` times."""
+        n = self.deferred.get(node.id, (0.0, 0))[1] + 1
+        if n > MAX_DEFERS:
+            node.rejected = True
+            self.verdicts[node.id] = False
+            return False
+        self.deferred[node.id] = (t + DEFER_S, n)
+        return True
+
+    def release(self, t: float) -> bool:
+        """Make every put-off candidate due now (there is nothing else left to do); False
+        when none is waiting."""
+        waiting = [k for k, (until, _) in self.deferred.items() if until > t]
+        for k in waiting:
+            self.deferred[k] = (t, self.deferred[k][1])
+        return bool(waiting)
 
     def verify(self, node: ObjectNode, graph: SceneGraph,
                instances: dict[str, ObjectInstance]) -> bool | None:
@@ -78,21 +105,70 @@ class TargetManager:
         return bool(ok)
 
 
-def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
-                  robot: np.ndarray, radius: float) -> np.ndarray | None:
-    """The nearest free cell (to the robot) near the object's box footprint with line of
-    sight to its centre, trying looser tiers in turn.
+def box_gap(node: ObjectNode, xy: np.ndarray) -> np.ndarray:
+    """2D distance from each point (N x 2) to the object's box footprint (0 inside)."""
+    lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
+    hi = np.asarray(node.center[:2]) + np.asarray(node.size[:2]) / 2
+    return np.linalg.norm(np.maximum(0, np.maximum(lo - xy, xy - hi)), axis=-1)
 
-    First within ``APPROACH_DISTANCE`` with a comfortable clearance; then out to
-    ``APPROACH_LIMIT`` (a cup in the middle of a table: its edge is 0.4 m from the cup, and
-    the robot keeps its clearance from the edge); then with a clearance the local planner's
-    squeeze tier still drives (an armchair wedged between a sofa and a cabinet). With the
-    base autonomy stopping within ``APPROACH_TOLERANCE`` of the pose, every tier is inside
-    the 1 m success distance."""
+
+def stop_tolerance(node: ObjectNode, goal: np.ndarray) -> float:
+    """How far from an approach pose the robot may stop and still be within ``REACH`` of
+    the box: looser for a pose next to the object, tight for one at the edge of reach (a
+    cup at the back of a deep counter)."""
+    return float(np.clip(REACH - box_gap(node, goal), 0.05, 0.1))
+
+
+def in_reach(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.ndarray | None,
+             node: ObjectNode, xy: np.ndarray, goal: np.ndarray) -> bool:
+    """The robot at ``xy`` is already as near the box as the approach pose ``goal`` and has
+    the object in sight: it may stop short of the pose. Coming from the far side, the pose's
+    tolerance circle alone would let it stop that much further away."""
+    if box_gap(node, xy) > box_gap(node, goal) + 0.03:
+        return False
+    see = sight_map(grid, free, occupied, top, node)
+    return bool(line_of_sight(see, grid, xy[None], np.asarray(node.center[:2])[None],
+                              grid.resolution * 0.8)[0])
+
+
+def sight_map(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.ndarray | None,
+              node: ObjectNode) -> np.ndarray:
+    """Cells a line of sight to the object may cross: all but occupied cells that stand in
+    the way. The object's own cells (its box grown by one cell, no more, or the wall a
+    mirror hangs on would be seen through) do not; nor does furniture lower than the
+    object's bottom (the counter under a cup: the camera looks over it); walls and other
+    tall cells (observed top at least ``TALL``) always do, so a mirror on the far side of a
+    wall is not "seen" from this side."""
+    see = free | ~occupied
+    half = np.asarray(node.size[:2]) / 2 + grid.resolution
+    r0, c0 = grid.to_index(np.asarray(node.center[:2]) - half)
+    r1, c1 = grid.to_index(np.asarray(node.center[:2]) + half)
+    see[max(int(r0), 0):max(int(r1) + 1, 0), max(int(c0), 0):max(int(c1) + 1, 0)] = True
+    if top is not None:
+        bottom = node.center[2] - node.size[2] / 2
+        see |= top < min(bottom + 0.03, TALL)
+    return see
+
+
+def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
+                  robot: np.ndarray, radius: float, top: np.ndarray | None = None,
+                  detour: float = DETOUR_WEIGHT, need_sight: bool = True
+                  ) -> np.ndarray | None:
+    """A free cell within ``REACH`` of the object's box footprint, with clearance for the
+    robot and line of sight to the box centre (``sight_map``; ``top``: the map's observed
+    top height per cell): the one nearest the box, with a small charge (``detour`` per
+    metre) for distance from the robot. None when no such cell is mapped (``need_sight``
+    off: any cell within reach will do).
+
+    Nearest the box rather than nearest the robot, because the box is an estimate: a chair
+    half hidden behind a desk is fused 0.3 m off, and a pose at the far edge of reach then
+    ends outside it. The clearance is tried comfortable first, then as tight as the local
+    planner's squeeze tier still drives (an armchair wedged between a sofa and a cabinet).
+    """
     clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
     lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
     hi = np.asarray(node.center[:2]) + np.asarray(node.size[:2]) / 2
-    reach = APPROACH_LIMIT + radius
+    reach = REACH + radius
     r0, c0 = grid.to_index(lo - reach)
     r1, c1 = grid.to_index(hi + reach)
     r0, c0 = max(int(r0), 0), max(int(c0), 0)
@@ -102,22 +178,48 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
         return None
     xy = grid.to_world(rr + r0, cc + c0)
     room = clearance[rr + r0, cc + c0] - radius
-    gap = np.linalg.norm(np.maximum(0, np.maximum(lo - xy, xy - hi)), axis=1)
-    for limit, margin in ((APPROACH_DISTANCE, 0.08), (APPROACH_LIMIT, 0.08),
-                          (APPROACH_LIMIT, 0.05)):
-        ok = (gap <= limit) & (room > margin)
+    gap = box_gap(node, xy)
+    see = sight_map(grid, free, occupied, top, node)
+    for margin in APPROACH_MARGINS:
+        ok = (gap <= REACH) & (room > margin)
         if not ok.any():
             continue
         pts = xy[ok]
         centre = np.broadcast_to(np.asarray(node.center[:2]), pts.shape)
-        vis = line_of_sight(free | ~occupied, grid, pts, centre, grid.resolution * 0.8)
-        pts = pts[vis] if vis.any() else pts
-        return pts[int(np.argmin(np.linalg.norm(pts - robot, axis=1)))]
+        keep = line_of_sight(see, grid, pts, centre, grid.resolution * 0.8)
+        if not keep.any():
+            if need_sight:
+                continue
+            keep = np.ones(len(pts), dtype=bool)
+        score = gap[ok][keep] + detour * np.linalg.norm(pts[keep] - robot, axis=1)
+        return pts[keep][int(np.argmin(score))]
     return None
 
+
 def closer_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
-                robot: np.ndarray, radius: float) -> np.ndarray | None:
+                robot: np.ndarray, radius: float, top: np.ndarray | None = None,
+                seen_from: np.ndarray | None = None) -> np.ndarray | None:
     """Where to go when no approach pose is mapped yet (the object was seen from afar, or
-    over a wall): the nearest cell of the approach ring that is not known to be blocked,
-    unknown ones included. Driving there maps the floor round the object."""
-    return approach_pose(grid, free | ~occupied, occupied, node, robot, radius)
+    over a wall): a cell of the approach ring that is not known to be blocked, unknown ones
+    included, chosen mostly by nearness to the robot, in sight of the object if any is.
+    Driving there maps the floor round the object.
+
+    ``seen_from`` (K x 2): where the object was seen from. Unknown space also lies behind
+    the object (outside the building, behind the wall a mirror hangs on); only cells nearer
+    one of those places than the object is are offered, which keeps to the seen side."""
+    open_ = free | ~occupied
+    if seen_from is not None and len(seen_from):
+        c = np.asarray(node.center[:2])
+        half = REACH + radius + np.asarray(node.size[:2]) / 2
+        (r0, c0), (r1, c1) = [grid.to_index(p) for p in (c - half, c + half)]
+        r0, c0 = max(int(r0), 0), max(int(c0), 0)
+        r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        xy = grid.to_world(rr.ravel(), cc.ravel())
+        v = np.asarray(seen_from, dtype=float)
+        nearer = np.linalg.norm(xy[:, None] - v[None], axis=2) < np.linalg.norm(v - c, axis=1)
+        side = np.zeros(grid.shape, dtype=bool)
+        side[r0:r1, c0:c1] = nearer.any(axis=1).reshape(rr.shape)
+        open_ &= side
+    return approach_pose(grid, open_, occupied, node, robot, radius, top, detour=1.0,
+                         need_sight=False)

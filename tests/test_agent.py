@@ -1,0 +1,80 @@
+"""The assembled SysNav agent in small worlds: it stops by a real target only after looking at
+it again from within reach, and a confident false detection is rejected, not stopped at."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.embodiments import get_embodiment
+from sysnav.eval.episodes import Episode
+from sysnav.eval.runner import run_episode
+from sysnav.perception.projection import project_to_panorama
+from sysnav.reasoning.embedding import shared_encoder
+from sysnav.reasoning.goal import GoalParser
+from sysnav.reasoning.prior import PriorReasoner
+from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.simulator import WorldScene
+from sysnav.sim.world import WorldObject
+from sysnav.types import Detection, Pose
+
+from tests.worlds import box_room
+
+START = (1.0, 2.0, 0.0)
+
+
+class WallGhost:
+    """The ideal detector, plus one confident "mirror" on the bare east wall in the first
+    panorama only: what a real detector's one-off mistake looks like."""
+
+    def __init__(self, inner: SimDetector, camera: Pose) -> None:
+        self.inner = inner
+        self.camera = camera
+        self.calls = 0
+
+    def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
+        dets = self.inner.detect(rgb, prompts, image_id, instance, depth)
+        self.calls += 1
+        if self.calls == 1:
+            h, w = rgb.shape[:2]
+            ys, zs = np.meshgrid(np.linspace(1.6, 2.4, 40), np.linspace(1.3, 1.7, 20))
+            wall = np.column_stack([np.full(ys.size, 5.93), ys.ravel(), zs.ravel()])
+            v, u, _ = project_to_panorama(wall, self.camera, w, h)
+            mask = np.zeros((h, w), dtype=bool)
+            mask[v.min():v.max() + 1, u.min():u.max() + 1] = True
+            dets.append(Detection("mirror", 0.9, mask, image_id))
+        return dets
+
+
+def _run(world, goal_text: str, targets: list[str], detector_for, limit: float):
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    reasoner = PriorReasoner(rooms="home")
+    detector = detector_for(SimDetector(world, scene.mesh, "ideal", seed=3), body)
+    agent = SysNavAgent(body, detector, reasoner, AgentConfig(seed=3))
+    goal = GoalParser(shared_encoder()).parse(goal_text)
+    run = run_episode(scene, Episode("t", "w", START, goal_text, targets, limit), goal, agent,
+                      body, seed=3)
+    return run.result, agent
+
+
+def test_a_confident_detection_on_a_bare_wall_is_rejected_close_up_not_stopped_at():
+    chair = WorldObject("obj_0", "chair", (3.0, 0.6, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    camera = Pose(START[0], START[1], get_embodiment("wheeled").camera_height, START[2])
+    result, agent = _run(box_room(6.0, 4.0, objects=[chair]), "mirror", [],
+                         lambda d, body: WallGhost(d, camera), 60.0)
+    events = [e for _, e in agent.log.events]
+    assert any(e.startswith("target candidate") for e in events), events
+    assert any(e.startswith("reject") and "close up" in e for e in events), events
+    assert result["stop_reason"] != "success" and agent.stop_reason != "stopped", events
+
+
+def test_a_real_target_is_confirmed_and_stopped_at_within_reach():
+    chair = WorldObject("obj_0", "chair", (4.5, 1.0, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    result, agent = _run(box_room(6.0, 4.0, objects=[chair]), "chair", ["obj_0"],
+                         lambda d, body: d, 60.0)
+    events = [e for _, e in agent.log.events]
+    assert result["success"], (result, events)
+    assert events[-1] == "stop at " + agent.target

@@ -1,0 +1,119 @@
+"""Target approach on hand-drawn maps: a pose is found within reach of objects the robot
+cannot get close to, it hugs the estimated box rather than the robot's side, and a candidate
+with no way to it is put off a few times before it is rejected."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysnav.grid import GridSpec
+from sysnav.planning.exploration import line_of_sight
+from sysnav.planning.targets import (MAX_DEFERS, REACH, TargetManager, approach_pose,
+                                     box_gap, closer_pose, in_reach, stop_tolerance)
+from sysnav.scene.graph import ObjectNode, SceneGraph
+from sysnav.types import Goal
+
+RADIUS = 0.3
+
+
+def _map(boxes: list[tuple[float, float, float, float, float]], w: float = 6.0,
+         h: float = 4.0, margin: float = 0.3
+         ) -> tuple[GridSpec, np.ndarray, np.ndarray, np.ndarray]:
+    """A fully mapped w x h room with 2.4 m walls and the given occupied boxes (x0, x1, y0,
+    y1, observed top): (grid, free, occupied, top)."""
+    grid = GridSpec.covering(0.0, 0.0, w, h, 0.05, margin=margin)
+    rr, cc = np.indices(grid.shape)
+    xy = grid.to_world(rr.ravel(), cc.ravel()).reshape(grid.shape + (2,))
+    x, y = xy[..., 0], xy[..., 1]
+    occ = ~((x > 0) & (x < w) & (y > 0) & (y < h))
+    top = np.where(occ, 2.4, 0.0).astype(np.float32)
+    for x0, x1, y0, y1, z in boxes:
+        box = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        occ |= box
+        top[box] = z
+    return grid, ~occ, occ, top
+
+
+def _node(center: tuple[float, float, float], size: tuple[float, float, float]) -> ObjectNode:
+    return ObjectNode("obj_1", "cup", 0.9, center, size)
+
+
+def test_a_cup_at_the_back_of_a_deep_counter_still_gets_a_pose_within_reach():
+    """A 0.63 m counter along the wall, the cup 0.45 m in from its front edge: with the
+    robot's clearance no cell is within 0.75 m of the cup, but one is within reach."""
+    grid, free, occ, top = _map([(5.37, 6.0, 0.5, 2.5, 0.92)])
+    cup = _node((5.82, 1.5, 0.96), (0.09, 0.09, 0.09))
+    goal = approach_pose(grid, free, occ, cup, np.array([1.0, 1.0]), RADIUS, top)
+    assert goal is not None
+    gap = float(box_gap(cup, goal[None])[0])
+    assert 0.75 < gap <= REACH
+    assert gap + stop_tolerance(cup, goal) <= REACH + 1e-9
+    assert abs(goal[1] - 1.5) < 0.3, "straight in front of the cup, not off to one side"
+
+
+def test_the_pose_hugs_the_box_rather_than_the_robots_side():
+    """A chair in the open, the robot 3 m to its left: the pose may cost a few steps more
+    but stands next to the box, so a box estimated 0.3 m off still leaves it within reach."""
+    grid, free, occ, top = _map([(3.8, 4.2, 1.8, 2.2, 0.9)])
+    chair = _node((4.0, 2.0, 0.45), (0.5, 0.5, 0.9))
+    robot = np.array([1.0, 2.0])
+    goal = approach_pose(grid, free, occ, chair, robot, RADIUS, top)
+    assert goal is not None
+    assert float(box_gap(chair, goal[None])[0]) < 0.45
+    assert goal[0] < 4.0, "on the robot's side of the chair"
+    assert line_of_sight(free, grid, goal[None], np.array([[3.7, 2.0]]), 0.04)[0]
+
+
+def test_a_mirror_on_the_far_side_of_a_wall_is_approached_from_its_own_side():
+    """A wall at x = 3 with a doorway at the top, the mirror hung on its east face: a pose
+    west of the wall is nearer the robot and within reach, but the mirror is not in sight
+    from there. With the east room unmapped there is no approach pose yet, and the closer
+    pose lies east of the wall."""
+    grid, free, occ, top = _map([(2.9, 3.1, 0.0, 3.0, 2.4)])
+    mirror = _node((3.13, 1.5, 1.5), (0.04, 0.6, 0.7))
+    robot = np.array([1.0, 1.5])
+    goal = approach_pose(grid, free, occ, mirror, robot, RADIUS, top)
+    assert goal is not None and goal[0] > 3.1
+    behind, further = np.array([2.55, 1.5]), goal + [0.35, 0.0]
+    assert float(box_gap(mirror, behind[None])[0]) < float(box_gap(mirror, further[None])[0])
+    assert not in_reach(grid, free, occ, top, mirror, behind, further), "near, out of sight"
+    assert in_reach(grid, free, occ, top, mirror, goal + [0.0, 0.02], goal)
+    rr, cc = np.indices(grid.shape)
+    east = grid.to_world(rr.ravel(), cc.ravel())[:, 0].reshape(grid.shape) > 3.1
+    free, occ = free & ~east, occ & ~east
+    assert approach_pose(grid, free, occ, mirror, robot, RADIUS, top) is None
+    closer = closer_pose(grid, free, occ, mirror, robot, RADIUS, top)
+    assert closer is not None and closer[0] > 3.1
+
+
+def test_the_closer_pose_stays_on_the_side_the_object_was_seen_from():
+    """A mirror on the outer wall above a long low sofa, seen from inside: no floor inside
+    is within reach, and the unknown space behind the half-mapped wall is. The closer pose
+    must not send the robot round the outside of the building."""
+    grid, free, occ, top = _map([(1.0, 5.0, 2.9, 4.0, 0.5)], margin=1.5)
+    rr, cc = np.indices(grid.shape)
+    behind = grid.to_world(rr.ravel(), cc.ravel())[:, 1].reshape(grid.shape) > 4.0
+    free, occ = free & ~behind, occ & ~behind
+    mirror = _node((3.0, 3.98, 1.5), (0.6, 0.04, 0.7))
+    robot = np.array([3.0, 1.5])
+    outside = closer_pose(grid, free, occ, mirror, robot, RADIUS, top)
+    assert outside is not None and outside[1] > 4.0, "the trap this test is about"
+    inside = closer_pose(grid, free, occ, mirror, robot, RADIUS, top, np.array([[2.0, 1.0]]))
+    assert inside is None or inside[1] < 4.0
+
+
+def test_a_candidate_with_no_way_to_it_is_put_off_then_rejected():
+    graph = SceneGraph()
+    node = _node((1.0, 1.0, 0.5), (0.1, 0.1, 0.1))
+    graph.objects[node.id] = node
+    targets = TargetManager(reasoner=None, goal=Goal("cup", text="cup"))
+    assert not targets.release(0.0), "nothing put off yet"
+    for k in range(MAX_DEFERS - 1):
+        assert targets.defer(node, t=10.0 * k)
+        assert targets.candidates(graph, 10.0 * k + 1.0) == [], "put off for a while"
+        assert targets.candidates(graph, 10.0 * k + 9.0) == [node], "then tried again"
+    targets.defer(node, t=50.0)
+    assert targets.release(51.0), "nothing else left to do: try it now"
+    assert targets.candidates(graph, 51.0) == [node]
+    assert not targets.defer(node, t=100.0)
+    assert node.rejected and targets.candidates(graph, 1e9) == []
