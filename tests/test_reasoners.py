@@ -237,6 +237,10 @@ def test_oracle_reads_the_truth():
     assert oracle.room_category(living).type == "living_room"
     assert oracle.room_query([living, bedroom], goal).room_id == "r1"
     assert oracle.early_stop(living, bedroom, goal).switch
+    floor = RoomInfo("r2", centroid=(7.5, 2.5), distance=9.0, polygon=np.array(
+        [[5.3, 1.5], [9.0, 1.5], [9.0, 4.7], [5.3, 4.7]]))
+    assert oracle.room_query([living, floor], goal).room_id == "r2", \
+        "a free-floor polygon short of the wall the tv stands against still holds it"
     cup = ObjectInfo("x", "cup", 0.9, (2.0, 4.0, 0.8), (0.1, 0.1, 0.1))
     table = ObjectInfo("y", "table", 0.9, (2.0, 4.0, 0.4), (1.2, 0.8, 0.75))
     assert oracle.relation(cup, table, "on").holds

@@ -51,9 +51,19 @@ class OracleReasoner:
         return self.world.room_at(*room.centroid)
 
     def _holds_target(self, room: RoomInfo) -> bool:
+        """Whether the agent's room covers a target's world room. The agent's polygon is
+        free floor: it stops short of a refrigerator against the wall, so testing the
+        target's centre against it misses the room the target is in; overlap with the
+        world room (a third of it, or 1 m2) does not."""
         if room.polygon is not None and len(room.polygon) >= 3:
-            mine = Polygon(room.polygon).buffer(0.3)
-            return any(mine.contains(shapely.Point(o.center[0], o.center[1]))
+            mine = Polygon(room.polygon).buffer(0)
+            rooms = self.world.room_by_id()
+            for rid in self.target_rooms:
+                shape = rooms[rid].shape if rid in rooms else None
+                if shape is not None and shape.intersection(mine).area >= min(
+                        1.0, shape.area / 3):
+                    return True
+            return any(mine.buffer(0.3).contains(shapely.Point(o.center[0], o.center[1]))
                        for o in self.targets)
         return self.world_room(room) in self.target_rooms
 
