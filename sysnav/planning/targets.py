@@ -23,6 +23,7 @@ APPROACH_MARGINS = (0.08, 0.05)
 DETOUR_WEIGHT = 0.15
 DEFER_S = 8.0
 TALL = 1.0
+BOX_ERROR = 0.1
 MAX_DEFERS = 3
 
 
@@ -114,9 +115,10 @@ def box_gap(node: ObjectNode, xy: np.ndarray) -> np.ndarray:
 
 def stop_tolerance(node: ObjectNode, goal: np.ndarray) -> float:
     """How far from an approach pose the robot may stop and still be within ``REACH`` of
-    the box: looser for a pose next to the object, tight for one at the edge of reach (a
-    cup at the back of a deep counter)."""
-    return float(np.clip(REACH - box_gap(node, goal), 0.05, 0.1))
+    the box, keeping ``BOX_ERROR`` in hand for the estimate: 0.1 m for a pose next to the
+    object, 0.05 m for one near the edge of reach (a cup at the back of a deep counter, an
+    armchair between two sofas whose fused box is 0.14 m too big at the near corner)."""
+    return float(np.clip(REACH - BOX_ERROR - box_gap(node, goal), 0.05, 0.1))
 
 
 def in_reach(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.ndarray | None,
