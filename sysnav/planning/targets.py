@@ -3,7 +3,9 @@ approach pose (paper Sec. IV-A: attributes and relations are inferred only when 
 
 A candidate is verified once: colour or material from its best view, a relation against the
 objects of the named category, a room constraint against its room's type. A rejected candidate
-is marked in the scene graph and the search goes on.
+is marked in the scene graph and the search goes on; one the robot cannot reach yet is put off
+and tried again. The approach pose stands within ``REACH`` of the estimated box, as near it as
+the robot's clearance allows, with the object in sight on the robot's own 2.5D map.
 """
 
 from __future__ import annotations
