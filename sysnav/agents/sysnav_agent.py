@@ -273,12 +273,6 @@ class SysNavAgent:
                 self.explorer.reject(self.nav.waypoint)
                 self._event(obs.t, f"viewpoint {np.round(self.nav.waypoint, 1)} "
                                    f"{self.nav.status}")
-            elif self.nav.status == "reached" and self.nav.waypoint is not None:
-                # A viewpoint is visited once. Surface the explorer still counts as
-                # uncovered from where the robot stands (its line-of-sight model and the
-                # panorama coverage disagree at the edges) would otherwise bring back a
-                # viewpoint inside the goal tolerance forever: 500 s in apartment 3003.
-                self.explorer.reject(self.nav.waypoint)
             self._plan_at = obs.t
             waypoint = self._next_waypoint(obs, here)
             if waypoint is None and obs.t < self.config.warmup:

@@ -147,8 +147,7 @@ class InRoomExplorer:
         self.rejected = np.zeros((0, 2))
 
     def reject(self, xy: np.ndarray) -> None:
-        """The base autonomy could not reach ``xy``, or the robot has been there: offer no
-        viewpoint near it again."""
+        """The base autonomy could not reach ``xy``: offer no viewpoint near it again."""
         self.rejected = np.vstack([self.rejected, np.asarray(xy, dtype=float)[None]])
 
     def near_rejected(self, xy: np.ndarray) -> np.ndarray:
