@@ -108,6 +108,16 @@ class TargetManager:
         return bool(ok)
 
 
+def box_window(grid: GridSpec, node: ObjectNode, pad: float) -> tuple[slice, slice]:
+    """Grid rows and columns of the object's box footprint grown by ``pad``, clipped to the
+    grid: the only cells the approach searches need to look at."""
+    c, half = np.asarray(node.center[:2]), np.asarray(node.size[:2]) / 2 + pad
+    r0, c0 = grid.to_index(c - half)
+    r1, c1 = grid.to_index(c + half)
+    return (slice(max(int(r0), 0), min(int(r1) + 1, grid.rows)),
+            slice(max(int(c0), 0), min(int(c1) + 1, grid.cols)))
+
+
 def box_gap(node: ObjectNode, xy: np.ndarray) -> np.ndarray:
     """2D distance from each point (N x 2) to the object's box footprint (0 inside)."""
     lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
@@ -144,10 +154,7 @@ def sight_map(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.nd
     tall cells (observed top at least ``TALL``) always do, so a mirror on the far side of a
     wall is not "seen" from this side."""
     see = free | ~occupied
-    half = np.asarray(node.size[:2]) / 2 + grid.resolution
-    r0, c0 = grid.to_index(np.asarray(node.center[:2]) - half)
-    r1, c1 = grid.to_index(np.asarray(node.center[:2]) + half)
-    see[max(int(r0), 0):max(int(r1) + 1, 0), max(int(c0), 0):max(int(c1) + 1, 0)] = True
+    see[box_window(grid, node, grid.resolution)] = True
     if top is not None:
         bottom = node.center[2] - node.size[2] / 2
         see |= top < min(bottom + 0.03, TALL)
@@ -170,14 +177,9 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
     planner's squeeze tier still drives (an armchair wedged between a sofa and a cabinet).
     """
     clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
-    lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
-    hi = np.asarray(node.center[:2]) + np.asarray(node.size[:2]) / 2
-    reach = REACH + radius
-    r0, c0 = grid.to_index(lo - reach)
-    r1, c1 = grid.to_index(hi + reach)
-    r0, c0 = max(int(r0), 0), max(int(c0), 0)
-    r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
-    rr, cc = np.nonzero(free[r0:r1, c0:c1])
+    rows, cols = box_window(grid, node, REACH + radius)
+    r0, c0 = rows.start, cols.start
+    rr, cc = np.nonzero(free[rows, cols])
     if len(rr) == 0:
         return None
     xy = grid.to_world(rr + r0, cc + c0)
@@ -214,16 +216,13 @@ def closer_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: Ob
     open_ = free | ~occupied
     if seen_from is not None and len(seen_from):
         c = np.asarray(node.center[:2])
-        half = REACH + radius + np.asarray(node.size[:2]) / 2
-        (r0, c0), (r1, c1) = [grid.to_index(p) for p in (c - half, c + half)]
-        r0, c0 = max(int(r0), 0), max(int(c0), 0)
-        r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
-        rr, cc = np.mgrid[r0:r1, c0:c1]
+        rows, cols = box_window(grid, node, REACH + radius)
+        rr, cc = np.mgrid[rows, cols]
         xy = grid.to_world(rr.ravel(), cc.ravel())
         v = np.asarray(seen_from, dtype=float)
         nearer = np.linalg.norm(xy[:, None] - v[None], axis=2) < np.linalg.norm(v - c, axis=1)
         side = np.zeros(grid.shape, dtype=bool)
-        side[r0:r1, c0:c1] = nearer.any(axis=1).reshape(rr.shape)
+        side[rows, cols] = nearer.any(axis=1).reshape(rr.shape)
         open_ &= side
     return approach_pose(grid, open_, occupied, node, robot, radius, top, detour=1.0,
                          need_sight=False)
