@@ -111,3 +111,44 @@ def test_the_open_tour_is_the_shortest_path_through_the_points():
         best = min(np.linalg.norm(np.diff(np.vstack([start, pts[list(p)]]), axis=0),
                                   axis=1).sum() for p in itertools.permutations(range(7)))
         assert cost <= best + 0.05
+
+
+def test_each_waypoint_comes_with_the_surface_it_is_expected_to_see():
+    grid, free, occ = _room(8.0, 4.0)
+    plan = InRoomExplorer(RADIUS, rng=np.random.default_rng(2)).plan(
+        grid, free, occ, free.copy(), np.zeros(grid.shape, dtype=bool), np.array([1.0, 1.0]))
+    assert len(plan.views) == len(plan.waypoints) >= 2
+    for wp, view, gain in zip(plan.waypoints, plan.views, plan.gains):
+        assert len(view) >= gain
+        assert np.linalg.norm(view - wp, axis=1).max() <= ExplorerConfig().d_cover + 1e-9
+
+
+def test_a_reached_viewpoint_credited_with_its_view_is_not_offered_again():
+    """The robot stops within its goal tolerance, short of each viewpoint, and its panorama
+    (coarse rays) misses some of the grazing wall cells the explorer's sight test promised.
+    Crediting each reached viewpoint with its expected view ends the tour; without the
+    credit the explorer keeps offering the spot the robot stands on."""
+    grid, free, occ = _room(8.0, 6.0)
+    block = _cells(grid, 4.0, 8.3, 3.0, 6.3)
+    free, occ = free & ~block, occ | (block & ~_cells(grid, 4.15, 8.3, 3.15, 6.3))
+    room = free.copy()
+
+    def tour(credit: bool) -> int:
+        covered = np.zeros(grid.rows * grid.cols, dtype=bool)
+        robot = np.array([1.0, 1.0])
+        explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(3))
+        for k in range(60):
+            covered[coverage_cells(grid, occ, tuple(robot), 3.0, 90)] = True
+            plan = explorer.plan(grid, free, occ, room, covered.reshape(grid.shape), robot)
+            if not len(plan.waypoints):
+                return k
+            step = plan.waypoints[0] - robot
+            gap = np.linalg.norm(step)
+            robot = robot + step * max(0.0, gap - 0.25) / max(gap, 1e-9)
+            if credit:
+                r, c = grid.to_index(plan.views[0])
+                covered[r * grid.cols + c] = True
+        return 60
+
+    assert tour(credit=True) < 60
+    assert tour(credit=False) == 60

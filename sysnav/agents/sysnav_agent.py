@@ -86,6 +86,7 @@ class SysNavAgent:
         self.stop_reason: str | None = None
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
+        self._view: tuple[np.ndarray, np.ndarray] | None = None
         self._graph_at = -1e9
         self._rooms_at = -1e9
         self._plan_at = -1e9
@@ -96,13 +97,18 @@ class SysNavAgent:
     def _event(self, t: float, text: str) -> None:
         self.log.events.append((round(t, 1), text))
 
+    def _add_seen(self, cells: np.ndarray) -> None:
+        """Add flat cell indices on the map's current grid to ``seen`` (realigned first when
+        the map has grown)."""
+        grid = self.perception.map.grid
+        if self._seen_grid is not None and grid != self._seen_grid:
+            self.seen = realign(self.seen, self._seen_grid, grid)
+        self._seen_grid = grid
+        self.seen = np.union1d(self.seen, cells)
+
     def _update_seen(self, obs: Observation) -> None:
         occ = self.perception.map
-        if self._seen_grid is not None and occ.grid != self._seen_grid:
-            self.seen = realign(self.seen, self._seen_grid, occ.grid)
-        self._seen_grid = occ.grid
-        cov = coverage_mask(occ, (obs.pose.x, obs.pose.y), self.config.d_cover, 180)
-        self.seen = np.union1d(self.seen, cov)
+        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y), self.config.d_cover, 180))
 
     def _type_rooms(self) -> None:
         g = self.builder.graph
@@ -269,6 +275,8 @@ class SysNavAgent:
         need_plan = obs.t - self._plan_at >= self.config.plan_period or \
             self.nav.status in ("reached", "stuck", "unreachable", "idle")
         if need_plan and occ.grid is not None:
+            if self.nav.status == "reached":
+                self._credit_view()
             if self.nav.status in ("stuck", "unreachable") and self.nav.waypoint is not None:
                 self.explorer.reject(self.nav.waypoint)
                 self._event(obs.t, f"viewpoint {np.round(self.nav.waypoint, 1)} "
@@ -289,6 +297,18 @@ class SysNavAgent:
             self.nav.set_waypoint(waypoint)
         return self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
 
+    def _credit_view(self) -> None:
+        """The coverage viewpoint just reached counts as having seen what the explorer
+        expected it to (see ``InRoomExplorer``)."""
+        if self._view is None or self.nav.waypoint is None or \
+                np.linalg.norm(self._view[0] - self.nav.waypoint) > 1e-6:
+            return
+        grid = self.perception.map.grid
+        r, c = grid.to_index(self._view[1])
+        ok = grid.contains(r, c)
+        self._add_seen(r[ok] * grid.cols + c[ok])
+        self._view = None
+
     def _next_waypoint(self, obs: Observation, here: np.ndarray) -> np.ndarray | None:
         occ = self.perception.map
         g = self.builder.graph
@@ -306,9 +326,11 @@ class SysNavAgent:
                                      covered, here)
             if len(plan.waypoints):
                 room.state = "exploring"
+                self._view = (plan.waypoints[0], plan.views[0])
                 return plan.waypoints[0]
+            if room.state != "covered":
+                self._event(obs.t, f"{rid} covered")
             room.state = "covered"
-            self._event(obs.t, f"{rid} covered")
             nxt = self.policy.choose_next(g, here, np.asarray(self.trajectory[-200:]))
             if nxt is None:
                 break

@@ -18,7 +18,11 @@ candidate reachable only through unknown space is usually reachable only in the 
 optimism, round the outside of the building, and is dropped; unknown space is the frontier
 fallback's business. Viewpoints the base autonomy failed to reach are not offered again
 (``reject``), and the previous plan's first viewpoint wins near-ties (``stick``) so the robot
-does not dither between two equally good tours. The local horizon bounds the candidates
+does not dither between two equally good tours. Each waypoint comes with the surface points
+it is expected to see (``views``): once the robot has reached it, the caller counts them as
+covered, as TARE does with visited viewpoints. The panorama's own coverage model (rays
+marched on the map) and this line-of-sight test disagree on a few grazing cells along walls,
+and without the credit a viewpoint the robot already stands on keeps coming back. The local horizon bounds the candidates
 while the robot is near the room; a room it has to travel to is planned over all of them, so
 it is not declared covered from afar.
 """
@@ -26,7 +30,7 @@ it is not declared covered from afar.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import elkai
 import numpy as np
@@ -59,6 +63,7 @@ class ExplorationPlan:
     gains: list[int]
     remaining_surface: int
     cost: float
+    views: list[np.ndarray] = field(default_factory=list)
 
 
 def line_of_sight(free_or_unknown: np.ndarray, grid: GridSpec, a: np.ndarray, b: np.ndarray,
@@ -218,8 +223,9 @@ class InRoomExplorer:
                 gains.append(int(g[pick]))
                 left &= ~cover[pick]
             order, cost = tsp_order(cand[chosen], robot, cgeo[chosen])
+            views = [surf_xy[cover[chosen[i]]] for i in order]
             plan = ExplorationPlan(cand[chosen][order], [gains[i] for i in order],
-                                   int(left.sum()), cost)
+                                   int(left.sum()), cost, views)
             if best is None or self._score(plan) < self._score(best):
                 best = plan
         self._last = best.waypoints[0] if len(best.waypoints) else None
