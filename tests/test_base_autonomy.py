@@ -176,33 +176,3 @@ def test_a_robot_that_stays_put_is_reported_stuck_though_its_waypoint_keeps_chan
             break
         t += 0.1
     assert stuck_at is not None and 0.9 * window <= stuck_at <= window + 0.5
-
-
-def test_a_gap_too_narrow_for_the_live_scan_becomes_a_pinch_and_the_goal_unreachable():
-    """Two cabinets leave a 0.62 m gap: the global planner threads it at its tight margin,
-    the local planner refuses it at the squeeze margin (0.68 m). The mid level keeps handing
-    slightly different waypoints beyond the gap (as the frontier fallback does), which
-    resets the progress check. The refusals mark the gap a pinch, the route is blocked, and
-    the waypoint is reported unreachable, with no contact and the robot still on its side."""
-    left = WorldObject("obj_0", "cabinet", (5.0, 0.45, 0.5), (0.6, 0.9, 1.0), 0.0, "brown",
-                       {}, "room_0")
-    right = WorldObject("obj_1", "cabinet", (5.0, 1.96, 0.5), (0.6, 0.88, 1.0), 0.0,
-                        "brown", {}, "room_0")
-    world = corridor(10.0, 2.4, [left, right])
-    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
-    occ = OccupancyMap(MapConfig.for_body(sim.body))
-    nav = BaseAutonomy(sim.body)
-    obs = sim.reset(Pose(1.5, 1.2, 0.0, 0.0))
-    status = "moving"
-    while sim.t < 40.0 and status == "moving":
-        if round(sim.t * 10) % 20 == 0:
-            nav.set_waypoint(np.array([8.5, 1.0 + 0.2 * ((round(sim.t * 10) // 20) % 2)]))
-        origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
-        occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
-        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
-        status = nav.status
-        obs = sim.step(cmd)
-    assert status == "unreachable", status
-    assert nav.pinches and abs(nav.pinches[0][1][0] - 5.0) < 0.6
-    assert sim.collisions == 0
-    assert max(x for _, x, _, _ in sim.trajectory) < 5.0 - 0.3

@@ -4,15 +4,6 @@ Each step: replan the global path on the robot's map when it is stale or blocked
 point on it, let the local planner pick a free primitive toward the carrot, follow it through
 the embodiment's motion module. When there is no progress for a while or bumps repeat, back
 off and replan; after repeated recoveries report ``stuck``.
-
-Pinches: the global planner threads gaps on the map at a margin below the robot's radius
-(one stray cell should not close a doorway) and leaves the verdict to the local planner,
-which checks the footprint against the live scan. When the local planner refuses the
-global path at the same spot again and again, that spot is a pinch: it is blocked on the
-planning map for a while, so the route goes round it or the waypoint is reported
-``unreachable``. Without this a gap a few centimetres too narrow held the robot rocking in
-front of it, defeating the progress check, as the mid level kept handing it waypoints
-beyond the gap.
 """
 
 from __future__ import annotations
@@ -46,10 +37,6 @@ class AutonomyConfig:
     creep_lookahead: float = 0.25
     still_window: float = 15.0
     still_radius: float = 0.4
-    pinch_refusals: int = 3
-    pinch_window: float = 10.0
-    pinch_radius: float = 0.15
-    pinch_memory: float = 60.0
 
 
 class BaseAutonomy:
@@ -74,9 +61,6 @@ class BaseAutonomy:
         self._scan_points: np.ndarray | None = None
         self._failed_plans = 0
         self._anchor: tuple[float, np.ndarray] | None = None
-        self._refusals: list[tuple[float, np.ndarray]] = []
-        self._fresh = False
-        self.pinches: list[tuple[float, np.ndarray]] = []
 
     def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None,
                      tolerance: float | None = None) -> None:
@@ -114,54 +98,9 @@ class BaseAutonomy:
         r, c = np.nonzero(occ.blocked(self.body)[sl])
         return sub.to_world(r, c)
 
-    def _refused(self, xy: np.ndarray, here: np.ndarray, t: float) -> None:
-        """The local planner refused a freshly planned global path at ``xy``: count it;
-        enough refusals near one spot within ``pinch_window`` make it a pinch (replanning
-        at once). Only fresh paths count, so a path that the map's update has made stale
-        (the replan a second later mends it) is not mistaken for a pinch; nor is a spot the
-        robot stands too close to, as blocking it would wall the robot in."""
-        cfg = self.config
-        if np.linalg.norm(xy - here) < self._pinch_clear():
-            return
-        self._refusals = [(s, p) for s, p in self._refusals if t - s <= cfg.pinch_window]
-        self._refusals.append((t, xy.copy()))
-        near = [p for _, p in self._refusals if np.linalg.norm(p - xy) <= 2 * cfg.pinch_radius]
-        if len(near) >= cfg.pinch_refusals:
-            self.pinches.append((t, np.mean(near, axis=0)))
-            self._refusals = []
-            self.path = None
-
-    def _pinch_clear(self) -> float:
-        """How far a pinch must be from the robot for its blocked disc, inflated by the
-        planner, to leave the robot's own cell free."""
-        return self.config.pinch_radius + self.body.radius + self.planner_config.margin + 0.15
-
-    def _planning_map(self, occ: OccupancyMap, pose: Pose, t: float) -> np.ndarray:
-        """The cells the robot cannot stand in, with the live pinches blocked too (but
-        not one the robot has since come close to: it got there, so it can get out)."""
-        blocked = occ.blocked(self.body)
-        here = np.array([pose.x, pose.y])
-        self.pinches = [(s, p) for s, p in self.pinches if t - s <= self.config.pinch_memory
-                        and np.linalg.norm(p - here) >= self._pinch_clear()]
-        if not self.pinches:
-            return blocked
-        blocked = blocked.copy()
-        g = occ.grid
-        reach = int(np.ceil(self.config.pinch_radius / g.resolution))
-        off = np.arange(-reach, reach + 1)
-        dr, dc = np.meshgrid(off, off, indexing="ij")
-        disc = (dr ** 2 + dc ** 2) * g.resolution ** 2 <= self.config.pinch_radius ** 2
-        for _, p in self.pinches:
-            r, c = g.to_index(p)
-            rr, cc = int(r) + dr[disc], int(c) + dc[disc]
-            ok = g.contains(rr, cc)
-            blocked[rr[ok], cc[ok]] = True
-        return blocked
-
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
-        self._fresh = True
-        blocked = self._planning_map(occ, pose, t)
+        blocked = occ.blocked(self.body)
         self.path = plan_path(occ.grid, blocked, occ.free(), np.array([pose.x, pose.y]),
                               self.waypoint, self.body.radius, self.planner_config)
 
@@ -246,9 +185,6 @@ class BaseAutonomy:
             return self._turn(bearing)
         plan = self.local.plan(obstacles, here, pose.yaw, carrot, self._guide(pose))
         self.local_plan = plan
-        if self._fresh and self.local.guide_block is not None:
-            self._refused(self.local.guide_block, here, t)
-        self._fresh = False
         if plan is None:
             self._replan(occ, pose, t)
             if not self.body.holonomic:

@@ -31,7 +31,6 @@ class LocalPlannerConfig:
     margin: float = 0.06
     squeeze_margin: float = 0.04
     forward_cone: float = math.radians(75)
-    pinch_skip: int = 3
 
 
 @dataclass
@@ -110,7 +109,6 @@ class LocalPlanner:
         prim = _primitives(body.holonomic, body.radius, cfg)
         self.paths, self.curvature, self.s = prim.paths, prim.curvature, prim.s
         self.half, self.side, self.table, self.n = prim.half, prim.side, prim.table, prim.n
-        self.guide_block: np.ndarray | None = None
 
     def free_lengths(self, points: np.ndarray, pose_xy: np.ndarray, yaw: float) -> np.ndarray:
         """How many path points of each primitive are collision-free from the start, for
@@ -137,13 +135,8 @@ class LocalPlanner:
         taken as it is (it threads doorways through their middle better than any primitive),
         else, if it clears the robot by the smaller ``squeeze_margin`` (a tight doorway, a gap
         between furniture), it is taken at creep speed (``squeeze``); otherwise the best
-        primitive is. A guide refused even at the squeeze margin leaves the first point where
-        the robot would not fit in ``guide_block`` (world frame; None otherwise): a gap the
-        global planner threads on its map that the live scan shows too narrow. Refusals
-        within ``pinch_skip`` steps of the robot are not recorded: there the robot's own
-        offset from the path, not the gap, decides.
+        primitive is.
         """
-        self.guide_block = None
         c, s = math.cos(-yaw), math.sin(-yaw)
         rot = np.array([[c, -s], [s, c]])
         rel_pts = (points - pose_xy) @ rot.T if len(points) else np.zeros((0, 2))
@@ -171,8 +164,6 @@ class LocalPlanner:
                     if free >= min(len(gp), need):
                         return LocalPlan(gp[:free], free * self.cfg.step,
                                          self._clearance(gp[:free], tree), -1, squeeze=True)
-                    if free >= self.cfg.pinch_skip:
-                        self.guide_block = pose_xy + gp[free] @ rot
         free = self.free_lengths_local(near)
         ok = free >= need
         if not ok.any():
