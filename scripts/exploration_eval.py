@@ -106,6 +106,9 @@ def main() -> None:
         worst = min((r["coverage"] for r in w["rooms"]), default=float("nan"))
         print(f"apartment {w['seed']}: {w['stop']} at {w['time_s']:.0f} s, visited "
               f"{len(w['rooms'])}/{w['world_rooms']} rooms, worst room coverage {worst:.3f}")
+        for r in w["rooms"]:
+            if r["coverage"] < 0.95:
+                print(f"  below 0.95: {r['room']} ({r['type']}) {r['coverage']:.3f}")
     print(f"{len(cov)} visited rooms in {len(res)} apartments "
           f"({time.perf_counter() - t0:.0f} s wall): coverage mean {cov.mean():.3f}, "
           f"min {cov.min():.3f}, rooms >= 0.95: {(cov >= 0.95).mean():.3f}")

@@ -176,3 +176,29 @@ def test_a_robot_that_stays_put_is_reported_stuck_though_its_waypoint_keeps_chan
             break
         t += 0.1
     assert stuck_at is not None and 0.9 * window <= stuck_at <= window + 0.5
+
+
+def test_a_robot_rocking_in_front_of_a_gap_is_reported_stuck():
+    """A robot that rocks back and forth over 0.45 m (in front of a gap the live scan shows
+    too narrow, in exploration apartment 3003), while its mid level keeps handing new
+    waypoints beyond the gap: the still check still fires."""
+    world = corridor(8.0, 2.4)
+    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(sim.body))
+    nav = BaseAutonomy(sim.body)
+    obs = sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
+    origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
+    occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
+    window = nav.config.still_window
+    t, stuck_at = 0.0, None
+    while t < 3 * window:
+        k = round(t * 10)
+        if k % 20 == 0:
+            nav.set_waypoint(np.array([6.0, 1.0 + 0.2 * ((k // 20) % 2)]))
+        x = 1.0 + 0.45 * abs(((k % 40) / 20.0) - 1.0)
+        nav.step(Pose(x, 1.2, 0.0, 0.0), occ, t, False, obs.lidar)
+        if nav.status == "stuck":
+            stuck_at = t
+            break
+        t += 0.1
+    assert stuck_at is not None and stuck_at <= window + 4.5

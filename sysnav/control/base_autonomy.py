@@ -36,7 +36,7 @@ class AutonomyConfig:
     creep_speed: float = 0.15
     creep_lookahead: float = 0.25
     still_window: float = 15.0
-    still_radius: float = 0.4
+    still_radius: float = 0.5
 
 
 class BaseAutonomy:
@@ -209,7 +209,9 @@ class BaseAutonomy:
         """The robot has stayed within ``still_radius`` of one spot for ``still_window``
         seconds while trying to move. Unlike the progress check this survives new
         waypoints: a mid level that hands a slightly different viewpoint every replan would
-        otherwise reset the progress check forever while the robot rocks in place."""
+        otherwise reset the progress check forever while the robot rocks in place. The
+        radius is half a metre: in front of a gap that the live scan shows too narrow the
+        robot swung 0.45 m back and forth for 400 s (exploration apartment 3003)."""
         cfg = self.config
         if self._anchor is None or np.linalg.norm(here - self._anchor[1]) >= cfg.still_radius:
             self._anchor = (t, here.copy())
