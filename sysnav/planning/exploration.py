@@ -22,9 +22,9 @@ does not dither between two equally good tours. Each waypoint comes with the sur
 it is expected to see (``views``): once the robot has reached it, the caller counts them as
 covered, as TARE does with visited viewpoints. The panorama's own coverage model (rays
 marched on the map) and this line-of-sight test disagree on a few grazing cells along walls,
-and without the credit a viewpoint the robot already stands on keeps coming back. The local horizon bounds the candidates
-while the robot is near the room; a room it has to travel to is planned over all of them, so
-it is not declared covered from afar.
+and without the credit a viewpoint the robot already stands on keeps coming back. The local
+horizon bounds the candidates while the robot is near the room; a room it has to travel to is
+planned over all of them, so it is not declared covered from afar.
 """
 
 from __future__ import annotations
