@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from sysnav.control.base_autonomy import BaseAutonomy
-from sysnav.control.motion import lookahead_point, speed_scale
+from sysnav.control.motion import speed_scale
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.sim.generator import generate_world
@@ -53,7 +53,7 @@ def main() -> None:
             plan = nav.local.plan(obstacles, here, obs.pose.yaw, nav._carrot(obs.pose),
                                   nav._guide(obs.pose))
             if plan is not None:
-                nav.motion.command(lookahead_point(plan.path, 0.5),
+                nav.motion.command(nav.local.safe_target(plan.path, 0.5, plan.squeeze),
                                    speed_scale(plan.clearance, body.radius), False)
             local_ms.append((time.perf_counter() - t) * 1000)
             obs = sim.step(cmd)

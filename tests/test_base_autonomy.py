@@ -202,3 +202,31 @@ def test_a_robot_rocking_in_front_of_a_gap_is_reported_stuck():
             break
         t += 0.1
     assert stuck_at is not None and stuck_at <= window + 4.5
+
+
+def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
+    """A path runs along x, then turns up x = 0.8 round a jamb end at (0.42, 0.42); every
+    path point keeps the margin. The straight line to the plain lookahead point, which the
+    follower would drive, passes 8 cm from the jamb; the safe target's line keeps the
+    margin."""
+    from sysnav.control.local_planner import LocalPlanner
+
+    body = get_embodiment("wheeled")
+    planner = LocalPlanner(body)
+    angles = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    jamb = np.array([0.42, 0.42]) + 0.02 * np.column_stack([np.cos(angles), np.sin(angles)])
+    planner.plan(jamb, np.zeros(2), 0.0, np.array([0.8, 0.8]))
+    path = np.vstack([np.column_stack([np.arange(0.1, 0.81, 0.05), np.zeros(15)]),
+                      np.column_stack([np.full(16, 0.8), np.arange(0.05, 0.81, 0.05)])])
+    reach = body.radius + planner.cfg.margin
+
+    def chord_gap(target: np.ndarray) -> float:
+        line = np.linspace(0, 1, 50)[:, None] * target[None]
+        return float(np.min(np.linalg.norm(line[:, None] - jamb[None], axis=2)))
+
+    assert np.min(np.linalg.norm(path[:, None] - jamb[None], axis=2)) >= reach
+    plain = path[int(np.argmax(np.linalg.norm(path, axis=1) >= 1.0))]
+    assert chord_gap(plain) < reach
+    target = planner.safe_target(path, 1.0, squeeze=False)
+    assert chord_gap(target) >= reach - 1e-3
+    assert np.linalg.norm(target) >= 0.5

@@ -15,7 +15,7 @@ import numpy as np
 
 from sysnav.control.global_planner import PlannerConfig, plan_path
 from sysnav.control.local_planner import LocalPlanner, LocalPlannerConfig
-from sysnav.control.motion import lookahead_point, motion_module, speed_scale
+from sysnav.control.motion import motion_module, speed_scale
 from sysnav.embodiments import Embodiment
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.types import Command, Pose
@@ -193,11 +193,11 @@ class BaseAutonomy:
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
         scale = speed_scale(plan.clearance, self.body.radius)
         if plan.squeeze:
-            target = lookahead_point(plan.path, self.config.creep_lookahead)
+            target = self.local.safe_target(plan.path, self.config.creep_lookahead, True)
             scale = min(scale, self.config.creep_speed / self.body.max_vx)
             cmd = self.motion.command(target, scale, final, align=0.15)
         else:
-            target = lookahead_point(plan.path, self.config.lookahead)
+            target = self.local.safe_target(plan.path, self.config.lookahead, False)
             cmd = self.motion.command(target, scale, final)
         if self.body.holonomic:
             # Body-frame velocity carried through a turn swings sideways in the world; a

@@ -109,6 +109,7 @@ class LocalPlanner:
         prim = _primitives(body.holonomic, body.radius, cfg)
         self.paths, self.curvature, self.s = prim.paths, prim.curvature, prim.s
         self.half, self.side, self.table, self.n = prim.half, prim.side, prim.table, prim.n
+        self.tree: cKDTree | None = None
 
     def free_lengths(self, points: np.ndarray, pose_xy: np.ndarray, yaw: float) -> np.ndarray:
         """How many path points of each primitive are collision-free from the start, for
@@ -142,6 +143,7 @@ class LocalPlanner:
         rel_pts = (points - pose_xy) @ rot.T if len(points) else np.zeros((0, 2))
         near = rel_pts[(np.abs(rel_pts[:, 0]) < self.half) & (np.abs(rel_pts[:, 1]) < self.half)]
         tree = cKDTree(near) if len(near) else None
+        self.tree = tree
         goal = rot @ (carrot - pose_xy)
         dist_goal = float(np.linalg.norm(goal))
         need = int(min(self.n, max(3, math.ceil(min(dist_goal, 1.2) / self.cfg.step))))
@@ -177,6 +179,29 @@ class LocalPlanner:
         stop = int(np.argmin(d[i])) + 1
         path = self.paths[i, :max(stop, 1)]
         return LocalPlan(path, free[i] * self.cfg.step, self._clearance(path, tree), i)
+
+    def safe_target(self, path: np.ndarray, lookahead: float, squeeze: bool) -> np.ndarray:
+        """The follower's target on a robot-frame ``path`` from the last ``plan``: the
+        lookahead point, brought nearer while the straight line to it (which the follower
+        drives, cutting the path's bends) would pass closer to an obstacle than the margin
+        allows, or, for a robot already inside the margin, closer than it is now.
+
+        Without this the chord to a lookahead point past a door jamb clipped the jamb's end
+        although every point of the path itself kept its margin (hard episodes 2011, 2022)."""
+        if not len(path):
+            return np.zeros(2)
+        d = np.linalg.norm(path, axis=1)
+        k = int(np.argmax(d >= lookahead)) if (d >= lookahead).any() else len(path) - 1
+        if self.tree is None:
+            return path[k]
+        reach = self.body.radius + (self.cfg.squeeze_margin if squeeze else self.cfg.margin)
+        need = min(reach, float(self.tree.query(np.zeros(2))[0])) - 1e-3
+        cands = np.arange(k, -1, -1)
+        f = np.linspace(0.0, 1.0, 12)[1:]
+        chords = (path[cands][:, None, :] * f[None, :, None]).reshape(-1, 2)
+        gap = self.tree.query(chords)[0].reshape(len(cands), len(f)).min(axis=1)
+        ok = np.nonzero(gap >= need)[0]
+        return path[cands[ok[0]]] if len(ok) else path[0]
 
     def _clearance(self, path: np.ndarray, tree: cKDTree | None) -> float:
         if tree is None or len(path) == 0:

@@ -17,13 +17,6 @@ from sysnav.embodiments import Embodiment
 from sysnav.types import Command, DiscreteAction
 
 
-def lookahead_point(path: np.ndarray, distance: float) -> np.ndarray:
-    """The first point of a robot-frame path at least ``distance`` from the robot."""
-    d = np.linalg.norm(path, axis=1)
-    k = int(np.argmax(d >= distance)) if (d >= distance).any() else len(path) - 1
-    return path[k]
-
-
 def speed_scale(clearance: float, radius: float) -> float:
     """1 with half a metre to spare, down to 0.25 when brushing past."""
     return float(np.clip((clearance - radius) / 0.5, 0.25, 1.0))
