@@ -154,17 +154,21 @@ def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_
             assert clearance >= body.radius + planner.cfg.squeeze_margin - 1e-9
 
 
+def _mapped_corridor():
+    """A base autonomy with one scan of an 8 m corridor mapped, the robot at its west end."""
+    sim = Simulator(corridor(8.0, 2.4), "wheeled", SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(sim.body))
+    obs = sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
+    origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
+    occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
+    return BaseAutonomy(sim.body), occ, obs
+
+
 def test_a_robot_that_stays_put_is_reported_stuck_though_its_waypoint_keeps_changing():
     """A wedged robot (its pose never changes) whose mid level hands a slightly different
     viewpoint every 2 s, which resets the progress check each time: after the still window
     the base autonomy says ``stuck``, so the mid level can give the viewpoint up."""
-    world = corridor(8.0, 2.4)
-    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
-    occ = OccupancyMap(MapConfig.for_body(sim.body))
-    nav = BaseAutonomy(sim.body)
-    obs = sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
-    origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
-    occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
+    nav, occ, obs = _mapped_corridor()
     window = nav.config.still_window
     t, stuck_at = 0.0, None
     while t < 2 * window:
@@ -182,13 +186,7 @@ def test_a_robot_rocking_in_front_of_a_gap_is_reported_stuck():
     """A robot that rocks back and forth over 0.45 m (in front of a gap the live scan shows
     too narrow, in exploration apartment 3003), while its mid level keeps handing new
     waypoints beyond the gap: the still check still fires."""
-    world = corridor(8.0, 2.4)
-    sim = Simulator(world, "wheeled", SimConfig(panorama=None))
-    occ = OccupancyMap(MapConfig.for_body(sim.body))
-    nav = BaseAutonomy(sim.body)
-    obs = sim.reset(Pose(1.0, 1.2, 0.0, 0.0))
-    origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + sim.body.lidar_height])
-    occ.update(obs.lidar, origin, obs.pose.z, sim.body.radius)
+    nav, occ, obs = _mapped_corridor()
     window = nav.config.still_window
     t, stuck_at = 0.0, None
     while t < 3 * window:

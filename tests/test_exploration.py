@@ -32,6 +32,13 @@ def _cells(grid: GridSpec, x0: float, x1: float, y0: float, y1: float) -> np.nda
     return (xy[..., 0] >= x0) & (xy[..., 0] <= x1) & (xy[..., 1] >= y0) & (xy[..., 1] <= y1)
 
 
+def _l_room() -> tuple[GridSpec, np.ndarray, np.ndarray]:
+    """An 8 x 6 m room with its north-east quarter walled off: an L (grid, free, occupied)."""
+    grid, free, occ = _room(8.0, 6.0)
+    block = _cells(grid, 4.0, 8.3, 3.0, 6.3)
+    return grid, free & ~block, occ | (block & ~_cells(grid, 4.15, 8.3, 3.15, 6.3))
+
+
 def test_the_tour_starts_on_the_robots_side_of_a_wall():
     """A wall splits the room but for a gap at the far end: the viewpoint just behind it is
     near in a straight line and 7 m away by path, so the tour must not start there."""
@@ -71,9 +78,7 @@ def test_no_viewpoint_is_offered_where_the_robot_cannot_go():
 def test_following_the_plan_covers_the_room():
     """Drive to each plan's first viewpoint, mark what it sees, and replan: the free floor of
     an L-shaped room is covered and the explorer then reports nothing left."""
-    grid, free, occ = _room(8.0, 6.0)
-    block = _cells(grid, 4.0, 8.3, 3.0, 6.3)
-    free, occ = free & ~block, occ | (block & ~_cells(grid, 4.15, 8.3, 3.15, 6.3))
+    grid, free, occ = _l_room()
     room = free.copy()
     covered = np.zeros(grid.rows * grid.cols, dtype=bool)
     robot = np.array([1.0, 1.0])
@@ -128,9 +133,7 @@ def test_a_reached_viewpoint_credited_with_its_view_is_not_offered_again():
     (coarse rays) misses some of the grazing wall cells the explorer's sight test promised.
     Crediting each reached viewpoint with its expected view ends the tour; without the
     credit the explorer keeps offering the spot the robot stands on."""
-    grid, free, occ = _room(8.0, 6.0)
-    block = _cells(grid, 4.0, 8.3, 3.0, 6.3)
-    free, occ = free & ~block, occ | (block & ~_cells(grid, 4.15, 8.3, 3.15, 6.3))
+    grid, free, occ = _l_room()
     room = free.copy()
 
     def tour(credit: bool) -> int:
