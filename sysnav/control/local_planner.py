@@ -187,7 +187,7 @@ class LocalPlanner:
         allows, or, for a robot already inside the margin, closer than it is now.
 
         Without this the chord to a lookahead point past a door jamb clipped the jamb's end
-        although every point of the path itself kept its margin (hard episodes 2011, 2022)."""
+        although every point of the path itself kept its margin (hard episodes 2015, 2022)."""
         if not len(path):
             return np.zeros(2)
         d = np.linalg.norm(path, axis=1)
