@@ -75,24 +75,37 @@ def test_no_viewpoint_is_offered_where_the_robot_cannot_go():
     assert (gap > ExplorerConfig().reject_radius).all()
 
 
-def test_following_the_plan_covers_the_room():
-    """Drive to each plan's first viewpoint, mark what it sees, and replan: the free floor of
-    an L-shaped room is covered and the explorer then reports nothing left."""
+def _tour(rays: int, short: float, credit: bool, limit: int) -> tuple[int | None, np.ndarray]:
+    """Explore the L room from (1, 1): each step marks what a panorama of ``rays`` rays sees,
+    plans, and moves to ``short`` metres before the first viewpoint (a goal tolerance);
+    with ``credit`` the viewpoint's expected view is marked as well. Returns how many plans
+    it took to finish (None if it had not after ``limit``) and the room's floor mask with
+    what was covered."""
     grid, free, occ = _l_room()
     room = free.copy()
     covered = np.zeros(grid.rows * grid.cols, dtype=bool)
     robot = np.array([1.0, 1.0])
     explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(3))
-    for _ in range(40):
-        covered[coverage_cells(grid, occ, tuple(robot), 3.0, 360)] = True
+    for k in range(limit):
+        covered[coverage_cells(grid, occ, tuple(robot), 3.0, rays)] = True
         plan = explorer.plan(grid, free, occ, room, covered.reshape(grid.shape), robot)
         if not len(plan.waypoints):
-            break
-        robot = plan.waypoints[0]
-    else:
-        raise AssertionError("the explorer never finished")
-    share = covered.reshape(grid.shape)[room].mean()
-    assert share >= 0.95, share
+            return k, covered.reshape(grid.shape)[room]
+        step = plan.waypoints[0] - robot
+        gap = np.linalg.norm(step)
+        robot = robot + step * max(0.0, gap - short) / max(gap, 1e-9)
+        if credit:
+            r, c = grid.to_index(plan.views[0])
+            covered[r * grid.cols + c] = True
+    return None, covered.reshape(grid.shape)[room]
+
+
+def test_following_the_plan_covers_the_room():
+    """Drive to each plan's first viewpoint, mark what it sees, and replan: the free floor of
+    an L-shaped room is covered and the explorer then reports nothing left."""
+    plans, seen = _tour(rays=360, short=0.0, credit=False, limit=40)
+    assert plans is not None, "the explorer never finished"
+    assert seen.mean() >= 0.95, seen.mean()
 
 
 def test_tsp_legs_respect_the_path_costs_from_the_start():
@@ -133,25 +146,5 @@ def test_a_reached_viewpoint_credited_with_its_view_is_not_offered_again():
     (coarse rays) misses some of the grazing wall cells the explorer's sight test promised.
     Crediting each reached viewpoint with its expected view ends the tour; without the
     credit the explorer keeps offering the spot the robot stands on."""
-    grid, free, occ = _l_room()
-    room = free.copy()
-
-    def tour(credit: bool) -> int:
-        covered = np.zeros(grid.rows * grid.cols, dtype=bool)
-        robot = np.array([1.0, 1.0])
-        explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(3))
-        for k in range(60):
-            covered[coverage_cells(grid, occ, tuple(robot), 3.0, 90)] = True
-            plan = explorer.plan(grid, free, occ, room, covered.reshape(grid.shape), robot)
-            if not len(plan.waypoints):
-                return k
-            step = plan.waypoints[0] - robot
-            gap = np.linalg.norm(step)
-            robot = robot + step * max(0.0, gap - 0.25) / max(gap, 1e-9)
-            if credit:
-                r, c = grid.to_index(plan.views[0])
-                covered[r * grid.cols + c] = True
-        return 60
-
-    assert tour(credit=True) < 60
-    assert tour(credit=False) == 60
+    assert _tour(rays=90, short=0.25, credit=True, limit=60)[0] is not None
+    assert _tour(rays=90, short=0.25, credit=False, limit=60)[0] is None
