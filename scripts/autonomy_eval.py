@@ -9,6 +9,7 @@ robot sees only its LiDAR.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -28,12 +29,12 @@ EMBODIMENTS = ("wheeled", "quadruped", "humanoid")
 ROOMY_MARGIN = 0.07
 
 
-def run_world(args: tuple[int, int, float]) -> list[dict]:
-    seed, n_wp, limit = args
+def run_world(args: tuple[int, int, float, tuple[str, ...]]) -> list[dict]:
+    seed, n_wp, limit, embodiments = args
     world = generate_world("apartment", seed)
     scene = WorldScene(world)
     out = []
-    for name in EMBODIMENTS:
+    for name in embodiments:
         body = get_embodiment(name)
         rng = np.random.default_rng(seed)
         trav = body_traversability(world, body)
@@ -54,6 +55,7 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
             b = labels[trav.grid.to_index(goal)]
             roomy_path = bool(a > 0 and a == b)
             t0, p0, c0 = sim.t, sim.path_length, sim.collisions
+            start = (obs.pose.x, obs.pose.y)
             while sim.t - t0 < limit:
                 origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height])
                 occ.update(obs.lidar, origin, obs.pose.z, body.radius)
@@ -67,6 +69,9 @@ def run_world(args: tuple[int, int, float]) -> list[dict]:
                         "roomy": roomy_path,
                         "status": nav.status, "collisions": sim.collisions - c0,
                         "time": sim.t - t0, "distance": sim.path_length - p0,
+                        "start": [round(float(p), 2) for p in start],
+                        "goal": [round(float(g), 2) for g in goal],
+                        "end": [round(obs.pose.x, 2), round(obs.pose.y, 2)],
                         "ctl_ms": float(np.mean(ctl_ms)) if ctl_ms else 0.0})
     return out
 
@@ -78,14 +83,25 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--limit", type=float, default=120.0, help="seconds per waypoint")
     ap.add_argument("--seed", type=int, default=700)
+    ap.add_argument("--embodiments", default=",".join(EMBODIMENTS),
+                    help="comma-separated subset of " + ", ".join(EMBODIMENTS))
+    ap.add_argument("--out", help="write one JSON line per drive here (for tracing failures)")
     args = ap.parse_args()
-    jobs = [(args.seed + k, args.waypoints, args.limit) for k in range(args.worlds)]
+    names = tuple(n for n in args.embodiments.split(",") if n)
+    unknown = [n for n in names if n not in EMBODIMENTS]
+    if unknown or not names:
+        ap.error(f"unknown embodiment {unknown[0] if unknown else '(none)'!r}; "
+                 f"choose from {', '.join(EMBODIMENTS)}")
+    jobs = [(args.seed + k, args.waypoints, args.limit, names) for k in range(args.worlds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         results = [r for rs in pool.map(run_world, jobs) for r in rs]
+    if args.out:
+        with open(args.out, "w") as f:
+            f.writelines(json.dumps(r) + "\n" for r in results)
     print(f"{args.worlds} apartments x {args.waypoints} waypoints "
           f"({time.perf_counter() - t0:.0f} s wall)")
-    for name in EMBODIMENTS:
+    for name in names:
         rs = [r for r in results if r["embodiment"] == name]
         reached = [r for r in rs if r["reached"]]
         speed = sum(r["distance"] for r in reached) / max(sum(r["time"] for r in reached), 1e-9)

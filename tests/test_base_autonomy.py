@@ -8,7 +8,8 @@ import shapely
 from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
-from sysnav.sim.simulator import SimConfig, Simulator
+from sysnav.sim.generator import generate_world
+from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Room, Wall, World, WorldObject
 from sysnav.types import Command, Pose
 
@@ -228,3 +229,18 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
     target = planner.safe_target(path, 1.0, squeeze=False)
     assert chord_gap(target) >= reach - 1e-3
     assert np.linalg.norm(target) >= 0.5
+
+
+def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_place():
+    """Apartment 702's first autonomy drive: the global path leaves the start one way, the
+    carrot 1.8 m along it lies more than 90 degrees the other way. Turning to the carrot
+    while the follower turned to the path kept the humanoid swinging in place until it was
+    declared stuck at 15 s."""
+    world = generate_world("apartment", 702)
+    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=702)
+    body = sim.body
+    occ = OccupancyMap(MapConfig.for_body(body), seed=702)
+    nav = BaseAutonomy(body)
+    sim.reset(Pose(4.45, 2.35, 0.0, 0.0))
+    drive(sim, nav, occ, np.array([2.15, 0.75]), limit=90.0)
+    assert nav.status == "reached" and sim.collisions == 0

@@ -181,10 +181,16 @@ class BaseAutonomy:
         carrot = self._carrot(pose)
         bearing = math.remainder(math.atan2(carrot[1] - pose.y, carrot[0] - pose.x) - pose.yaw,
                                  2 * math.pi)
-        if not self.body.holonomic and abs(bearing) > math.pi / 2:
-            return self._turn(bearing)
         plan = self.local.plan(obstacles, here, pose.yaw, carrot, self._guide(pose))
         self.local_plan = plan
+        if not self.body.holonomic and abs(bearing) > math.pi / 2 and \
+                (plan is None or plan.index >= 0):
+            # Primitives of a robot that cannot move sideways only fan forward, so a carrot
+            # behind it is turned to first. Not when the global path itself was taken: the
+            # follower turns to it in place, and turning to the carrot as well made a
+            # humanoid whose path bent one way while its carrot lay the other swing between
+            # the two until it was declared stuck (autonomy apartment 702).
+            return self._turn(bearing)
         if plan is None:
             self._replan(occ, pose, t)
             if not self.body.holonomic:
