@@ -54,7 +54,7 @@ def main() -> None:
                                   nav._guide(obs.pose))
             if plan is not None:
                 nav.motion.command(nav.local.safe_target(plan.path, 0.5, plan.squeeze),
-                                   speed_scale(plan.clearance, body.radius), False)
+                                   speed_scale(plan.clearance, body), False)
             local_ms.append((time.perf_counter() - t) * 1000)
             obs = sim.step(cmd)
     for name, xs in (("local planner + follower", local_ms), ("BaseAutonomy.step", step_ms),

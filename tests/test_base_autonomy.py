@@ -244,3 +244,15 @@ def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_plac
     sim.reset(Pose(4.45, 2.35, 0.0, 0.0))
     drive(sim, nav, occ, np.array([2.15, 0.75]), limit=90.0)
     assert nav.status == "reached" and sim.collisions == 0
+
+
+def test_near_obstacles_every_body_keeps_a_walking_pace():
+    """A quarter of the humanoid's top speed (0.15 m/s) left it walking whole apartments at
+    a crawl; brushing past, every body still makes 0.25 m/s, up to its top speed."""
+    from sysnav.control.motion import speed_scale
+    for name in ("wheeled", "quadruped", "humanoid"):
+        body = get_embodiment(name)
+        assert speed_scale(body.radius + 0.05, body) * body.max_vx >= 0.25 - 1e-9
+        assert speed_scale(body.radius + 2.0, body) == 1.0
+    humanoid = get_embodiment("humanoid")
+    assert speed_scale(humanoid.radius + 0.3, humanoid) > speed_scale(humanoid.radius, humanoid)

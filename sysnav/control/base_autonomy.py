@@ -101,8 +101,18 @@ class BaseAutonomy:
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
         blocked = occ.blocked(self.body)
+        before = self._remaining(pose) if self.path is not None else None
         self.path = plan_path(occ.grid, blocked, occ.free(), np.array([pose.x, pose.y]),
                               self.waypoint, self.body.radius, self.planner_config)
+        if before is not None and self.path is not None and \
+                self._remaining(pose) > before + self.config.progress_min:
+            # The map showed the old route longer or closed: the distance still to go grew
+            # because of what was learnt, not for want of progress, so the progress check
+            # measures against the new route from here. Otherwise a slow robot (the humanoid,
+            # 0.15 m/s in tight rooms) meeting two such replans in its window backed off and
+            # replanned until it was reported stuck while walking (autonomy apartment 710).
+            # The still check still catches a robot rocking between routes.
+            self._progress = []
 
     def _carrot(self, pose: Pose) -> np.ndarray:
         if self.path is None or len(self.path) < 2:
@@ -197,7 +207,7 @@ class BaseAutonomy:
                 return self._turn(bearing if abs(bearing) > 0.2 else math.pi / 2)
             return self._backoff(pose, occ)
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
-        scale = speed_scale(plan.clearance, self.body.radius)
+        scale = speed_scale(plan.clearance, self.body)
         if plan.squeeze:
             target = self.local.safe_target(plan.path, self.config.creep_lookahead, True)
             scale = min(scale, self.config.creep_speed / self.body.max_vx)

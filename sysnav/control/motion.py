@@ -17,9 +17,14 @@ from sysnav.embodiments import Embodiment
 from sysnav.types import Command, DiscreteAction
 
 
-def speed_scale(clearance: float, radius: float) -> float:
-    """1 with half a metre to spare, down to 0.25 when brushing past."""
-    return float(np.clip((clearance - radius) / 0.5, 0.25, 1.0))
+def speed_scale(clearance: float, body: Embodiment, floor_speed: float = 0.25) -> float:
+    """Share of top speed: 1 with half a metre to spare, down to a quarter when brushing
+    past, but never below ``floor_speed`` m/s. A quarter of a humanoid's 0.6 m/s is 0.15 m/s:
+    it walked whole apartments at that pace, since a table or a door is always within half a
+    metre, and ran out of time on long routes (autonomy apartment 710); a quarter of the
+    wheeled and quadruped top speeds is already at or above the floor."""
+    floor = min(1.0, max(0.25, floor_speed / body.max_vx))
+    return float(np.clip((clearance - body.radius) / 0.5, floor, 1.0))
 
 
 class MotionModule:
