@@ -256,3 +256,21 @@ def test_near_obstacles_every_body_keeps_a_walking_pace():
         assert speed_scale(body.radius + 2.0, body) == 1.0
     humanoid = get_embodiment("humanoid")
     assert speed_scale(humanoid.radius + 0.3, humanoid) > speed_scale(humanoid.radius, humanoid)
+
+
+def test_a_humanoid_turning_to_its_carrot_finishes_the_turn():
+    """Turning in place to a carrot more than 90 degrees off goes on until the carrot is
+    within ``face_release``; stopping at 90 degrees handed over to a primitive pointing the
+    other way and the humanoid swung to and fro (autonomy apartment 706). A global path
+    taken as the local plan is turned to by the follower instead."""
+    from sysnav.control.local_planner import LocalPlan
+    nav = BaseAutonomy(get_embodiment("humanoid"))
+    primitive = LocalPlan(np.array([[0.1, -0.1], [0.2, -0.2]]), 0.2, 0.5, 7)
+    guide = LocalPlan(np.array([[0.1, 0.0], [0.2, 0.0]]), 0.2, 0.5, -1)
+    release = nav.config.face_release
+    assert nav._face_carrot(1.7, primitive)
+    assert nav._face_carrot(1.2, primitive) and nav._face_carrot(release + 0.05, primitive)
+    assert not nav._face_carrot(release - 0.05, primitive)
+    assert not nav._face_carrot(1.2, primitive)
+    assert nav._face_carrot(-1.8, None) and nav._face_carrot(-1.0, None)
+    assert not nav._face_carrot(-1.0, guide) and not nav._face_carrot(2.5, guide)

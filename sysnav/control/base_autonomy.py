@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sysnav.control.global_planner import PlannerConfig, plan_path
-from sysnav.control.local_planner import LocalPlanner, LocalPlannerConfig
+from sysnav.control.local_planner import LocalPlan, LocalPlanner, LocalPlannerConfig
 from sysnav.control.motion import motion_module, speed_scale
 from sysnav.embodiments import Embodiment
 from sysnav.perception.mapping import OccupancyMap
@@ -37,6 +37,7 @@ class AutonomyConfig:
     creep_lookahead: float = 0.25
     still_window: float = 15.0
     still_radius: float = 0.5
+    face_release: float = 0.5
 
 
 class BaseAutonomy:
@@ -61,6 +62,8 @@ class BaseAutonomy:
         self._scan_points: np.ndarray | None = None
         self._failed_plans = 0
         self._anchor: tuple[float, np.ndarray] | None = None
+        self._scan_turn = 0.0
+        self._facing = False
 
     def set_waypoint(self, xy: np.ndarray | tuple[float, float] | None,
                      tolerance: float | None = None) -> None:
@@ -193,19 +196,20 @@ class BaseAutonomy:
                                  2 * math.pi)
         plan = self.local.plan(obstacles, here, pose.yaw, carrot, self._guide(pose))
         self.local_plan = plan
-        if not self.body.holonomic and abs(bearing) > math.pi / 2 and \
-                (plan is None or plan.index >= 0):
-            # Primitives of a robot that cannot move sideways only fan forward, so a carrot
-            # behind it is turned to first. Not when the global path itself was taken: the
-            # follower turns to it in place, and turning to the carrot as well made a
-            # humanoid whose path bent one way while its carrot lay the other swing between
-            # the two until it was declared stuck (autonomy apartment 702).
+        if not self.body.holonomic and self._face_carrot(bearing, plan):
             return self._turn(bearing)
         if plan is None:
             self._replan(occ, pose, t)
             if not self.body.holonomic:
-                return self._turn(bearing if abs(bearing) > 0.2 else math.pi / 2)
+                # Look for a free heading by turning one way until a path is free. Choosing
+                # the way afresh each step (toward the carrot unless it was within 0.2 rad)
+                # flipped it as the carrot's bearing crossed 0.2 rad, and the humanoid swung
+                # a few degrees to and fro until stuck (autonomy apartment 706).
+                if self._scan_turn == 0.0:
+                    self._scan_turn = math.copysign(1.0, bearing) if abs(bearing) > 0.2 else 1.0
+                return self._turn(self._scan_turn * math.pi / 2)
             return self._backoff(pose, occ)
+        self._scan_turn = 0.0
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
         scale = speed_scale(plan.clearance, self.body)
         if plan.squeeze:
@@ -220,6 +224,27 @@ class BaseAutonomy:
             # holonomic base need not face its way, so it turns less the tighter the space.
             cmd = replace(cmd, wz=cmd.wz * (0.0 if plan.squeeze else scale))
         return cmd
+
+    def _face_carrot(self, bearing: float, plan: LocalPlan | None) -> bool:
+        """Whether a robot that cannot move sideways should turn in place to its carrot.
+
+        Its primitives fan only forward, so a carrot more than 90 degrees off is turned to
+        first, and once begun the turn goes on until the carrot is within ``face_release``:
+        stopping at 90 degrees handed over to a primitive pointing the other way, whose
+        follower turned back past 90 degrees, and the humanoid swung a few degrees to and fro
+        until stuck (autonomy apartment 706). Not when the global path itself was taken:
+        the follower turns to it in place, and turning to the carrot as well made a humanoid
+        whose path bent one way while its carrot lay the other swing between the two
+        (apartment 702)."""
+        if plan is not None and plan.index < 0:
+            self._facing = False
+            return False
+        if abs(bearing) > math.pi / 2:
+            self._facing = True
+        if self._facing and abs(bearing) > self.config.face_release:
+            return True
+        self._facing = False
+        return False
 
     def _still(self, here: np.ndarray, t: float) -> bool:
         """The robot has stayed within ``still_radius`` of one spot for ``still_window``
