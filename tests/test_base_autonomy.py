@@ -274,3 +274,23 @@ def test_a_humanoid_turning_to_its_carrot_finishes_the_turn():
     assert not nav._face_carrot(1.2, primitive)
     assert nav._face_carrot(-1.8, None) and nav._face_carrot(-1.0, None)
     assert not nav._face_carrot(-1.0, guide) and not nav._face_carrot(2.5, guide)
+
+
+def test_a_replan_that_lengthens_the_route_restarts_the_progress_check():
+    """When the map closes the straight way, the distance still to go grows because of what
+    was learnt, not for want of progress: the progress check restarts against the new route
+    (a walking humanoid was backed off until stuck, autonomy apartment 710). A replan that
+    finds the same route keeps the measurements."""
+    nav, occ, obs = _mapped_corridor()
+    nav.set_waypoint(np.array([6.0, 1.2]))
+    nav._replan(occ, obs.pose, 0.0)
+    straight = nav._remaining(obs.pose)
+    nav._progress = [(0.0, straight), (0.5, straight)]
+    nav._replan(occ, obs.pose, 1.0)
+    assert len(nav._progress) == 2
+    wall = np.array([[3.5, y] for y in np.arange(0.0, 1.6, 0.025)])
+    r, c = occ.grid.to_index(wall)
+    occ.logodds[r, c] = occ.config.clamp
+    nav._replan(occ, obs.pose, 2.0)
+    assert nav.path is not None and nav._remaining(obs.pose) > straight + 0.3
+    assert nav._progress == []
