@@ -90,8 +90,8 @@ def main() -> None:
     names = tuple(n for n in args.embodiments.split(",") if n)
     unknown = [n for n in names if n not in EMBODIMENTS]
     if unknown or not names:
-        ap.error(f"unknown embodiment {unknown[0] if unknown else '(none)'!r}; "
-                 f"choose from {', '.join(EMBODIMENTS)}")
+        what = f"unknown embodiment {unknown[0]!r}" if unknown else "no embodiment given"
+        ap.error(f"{what}; choose from {', '.join(EMBODIMENTS)}")
     jobs = [(args.seed + k, args.waypoints, args.limit, names) for k in range(args.worlds)]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:

@@ -6,6 +6,8 @@ import numpy as np
 import shapely
 
 from sysnav.control.base_autonomy import BaseAutonomy
+from sysnav.control.local_planner import LocalPlan, LocalPlanner
+from sysnav.control.motion import speed_scale
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.sim.generator import generate_world
@@ -53,7 +55,6 @@ def test_a_box_dropped_in_the_corridor_is_driven_around_without_contact():
     def drop(s: Simulator) -> None:
         if not state["dropped"] and s.true_pose.x > 2.5:
             world.objects.append(box)
-            from sysnav.sim.simulator import WorldScene
             scene = WorldScene(world)
             pose = s.true_pose
             s.scene = scene
@@ -138,8 +139,6 @@ def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_
     """Walls of points across the robot's way leave a gap on the global path: 0.70 m is
     tighter than the normal margin allows (0.72 m) but clears the squeeze margin (0.68 m),
     so the path is taken and flagged for creep speed; 0.64 m is refused."""
-    from sysnav.control.local_planner import LocalPlanner
-
     body = get_embodiment("wheeled")
     planner = LocalPlanner(body)
     ys = np.arange(-1.5, 1.5, 0.01)
@@ -208,8 +207,6 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
     path point keeps the margin. The straight line to the plain lookahead point, which the
     follower would drive, passes 8 cm from the jamb; the safe target's line keeps the
     margin."""
-    from sysnav.control.local_planner import LocalPlanner
-
     body = get_embodiment("wheeled")
     planner = LocalPlanner(body)
     angles = np.linspace(0, 2 * np.pi, 40, endpoint=False)
@@ -249,7 +246,6 @@ def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_plac
 def test_near_obstacles_every_body_keeps_a_walking_pace():
     """A quarter of the humanoid's top speed (0.15 m/s) left it walking whole apartments at
     a crawl; brushing past, every body still makes 0.25 m/s, up to its top speed."""
-    from sysnav.control.motion import speed_scale
     for name in ("wheeled", "quadruped", "humanoid"):
         body = get_embodiment(name)
         assert speed_scale(body.radius + 0.05, body) * body.max_vx >= 0.25 - 1e-9
@@ -263,7 +259,6 @@ def test_a_humanoid_turning_to_its_carrot_finishes_the_turn():
     within ``face_release``; stopping at 90 degrees handed over to a primitive pointing the
     other way and the humanoid swung to and fro (autonomy apartment 706). A global path
     taken as the local plan is turned to by the follower instead."""
-    from sysnav.control.local_planner import LocalPlan
     nav = BaseAutonomy(get_embodiment("humanoid"))
     primitive = LocalPlan(np.array([[0.1, -0.1], [0.2, -0.2]]), 0.2, 0.5, 7)
     guide = LocalPlan(np.array([[0.1, 0.0], [0.2, 0.0]]), 0.2, 0.5, -1)

@@ -85,6 +85,8 @@ class BaseAutonomy:
         self._progress = []
         self._recoveries = 0
         self._failed_plans = 0
+        self._scan_turn = 0.0
+        self._facing = False
 
     def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
         """Obstacle points near the robot: the latest scans' points in the obstacle band, and
