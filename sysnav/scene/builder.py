@@ -75,17 +75,30 @@ def _block_any(mask: np.ndarray, f: int) -> np.ndarray:
 
 
 def _coarsen(occ: OccupancyMap, resolution: float
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, GridSpec]:
-    """The map at the segmentation resolution: a coarse cell is occupied if any fine cell is,
-    free if any is free and none occupied; ``top`` is the block maximum."""
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, GridSpec, tuple[int, int]]:
+    """The known part of the map at the segmentation resolution: a coarse cell is occupied
+    if any fine cell is, free if any is free and none occupied; ``top`` is the block
+    maximum. Only the bounding box of known cells (plus a coarse cell) is kept: the map
+    is allocated with metres of unknown margin that segmentation need not look at. Returns
+    the coarse grid and the fine (row, col) of its first cell."""
     g = occ.grid
     f = max(1, int(round(resolution / g.resolution)))
-    occupied = _block_any(occ.occupied(), f)
-    free = _block_any(occ.free(), f) & ~occupied
-    rows, cols = g.rows // f * f, g.cols // f * f
-    top = occ.top[:rows, :cols].reshape(rows // f, f, cols // f, f).max(axis=(1, 3))
-    coarse = GridSpec(g.origin_x, g.origin_y, g.resolution * f, rows // f, cols // f)
-    return free, occupied, top, coarse
+    known = occ.known()
+    rows_k, cols_k = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+    if len(rows_k) == 0:
+        rows_k = cols_k = np.array([0])
+    r0 = max(0, (rows_k[0] - f) // f * f)
+    c0 = max(0, (cols_k[0] - f) // f * f)
+    r1 = min(g.rows // f * f, (rows_k[-1] + 2 * f) // f * f)
+    c1 = min(g.cols // f * f, (cols_k[-1] + 2 * f) // f * f)
+    sl = (slice(r0, r1), slice(c0, c1))
+    occupied = _block_any(occ.occupied()[sl], f)
+    free = _block_any(occ.free()[sl], f) & ~occupied
+    rows, cols = (r1 - r0) // f, (c1 - c0) // f
+    top = occ.top[sl].reshape(rows, f, cols, f).max(axis=(1, 3))
+    coarse = GridSpec(g.origin_x + c0 * g.resolution, g.origin_y + r0 * g.resolution,
+                      g.resolution * f, rows, cols)
+    return free, occupied, top, coarse, (int(r0), int(c0))
 
 
 def encode_panorama(rgb: np.ndarray, width: int) -> bytes:
@@ -128,40 +141,45 @@ class SceneGraphBuilder:
         """Re-segment the map into rooms; returns ids of rooms seen for the first time."""
         self._sync_grid(occ)
         g = occ.grid
-        free, occupied, top, coarse = _coarsen(occ, self.config.segment_resolution)
+        free, occupied, top, coarse, (r0, c0) = _coarsen(occ, self.config.segment_resolution)
         seg = segment_rooms(free, occupied, top, coarse, self.config.rooms)
-        coarse_labels = seg.labels
         f = int(round(coarse.resolution / g.resolution))
-        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1)[:g.rows, :g.cols]
-        pad = ((0, g.rows - fine.shape[0]), (0, g.cols - fine.shape[1]))
-        seg.labels = np.pad(fine, pad) * occ.free()
-        previous = {rid: self.dense_mask(r.mask) for rid, r in self.graph.rooms.items()}
-        match = match_labels(previous, seg.labels)
+        sl = (slice(r0, r0 + coarse.rows * f), slice(c0, c0 + coarse.cols * f))
+        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1) * occ.free()[sl]
+        old_ids = list(self.graph.rooms)
+        previous = np.zeros(fine.shape, dtype=np.int32)
+        for j, rid in enumerate(old_ids, start=1):
+            rr, cc = np.divmod(self.graph.rooms[rid].mask, g.cols)
+            rr, cc = rr - r0, cc - c0
+            ok = (rr >= 0) & (rr < fine.shape[0]) & (cc >= 0) & (cc < fine.shape[1])
+            previous[rr[ok], cc[ok]] = j
+        match = match_labels(previous, fine)
+        sizes = np.bincount(fine.ravel(), minlength=int(fine.max()) + 1)
         rooms: dict[str, RoomNode] = {}
         new: list[str] = []
         label_to_id: dict[int, str] = {}
-        for k, rid in match.items():
-            mask = seg.labels == k
-            area = float(mask.sum()) * g.resolution ** 2
+        for k, j in match.items():
+            area = float(sizes[k]) * g.resolution ** 2
             if area < self.config.rooms.min_room_area:
                 continue
-            if rid is None:
+            if j is None:
                 rid = f"room_{self._next_room}"
                 self._next_room += 1
                 node = RoomNode(rid, np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
                 new.append(rid)
             else:
+                rid = old_ids[j - 1]
                 node = self.graph.rooms[rid]
-            node.mask = np.flatnonzero(mask)
-            node.polygon = mask_polygon(_block_any(mask, f), coarse)
+            rr, cc = np.nonzero(fine == k)
+            node.mask = (rr + r0).astype(np.int64) * g.cols + (cc + c0)
+            node.polygon = mask_polygon(seg.labels == k, coarse)
             node.area = area
-            rr, cc = np.divmod(node.mask, g.cols)
-            cxy = g.to_world(rr, cc).mean(axis=0)
+            cxy = g.to_world(rr + r0, cc + c0).mean(axis=0)
             node.centroid = (float(cxy[0]), float(cxy[1]))
             rooms[rid] = node
             label_to_id[k] = rid
         self.graph.rooms = rooms
-        self._index_rooms(coarse_labels, coarse, label_to_id)
+        self._index_rooms(seg.labels, coarse, label_to_id)
         self.graph.room_edges = {}
         for (a, b), door in seg.doors.items():
             if a in label_to_id and b in label_to_id:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from shapely.geometry import MultiPolygon, Polygon, box
-from shapely.ops import unary_union
+from shapely.geometry import MultiPolygon, Polygon
+from skimage.measure import find_contours
 
 from sysnav.grid import GridSpec
 
@@ -83,55 +83,58 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
 
 
 def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
-    """The outline of a room mask in the world frame (the largest part, holes dropped)."""
-    rows, cols = np.nonzero(mask)
-    if len(rows) == 0:
+    """The outline of a room mask in the world frame (the largest part, holes dropped).
+
+    Traced as the 0.5 iso-line of the padded mask (marching squares), which runs through
+    the middle of each boundary cell edge, then simplified to within three quarters of a
+    cell: a polygon of tens of vertices, not one per cell."""
+    if not mask.any():
         return np.zeros((0, 2))
-    res = grid.resolution
-    runs = []
-    for r in np.unique(rows):
-        cs = np.sort(cols[rows == r])
-        breaks = np.flatnonzero(np.diff(cs) > 1)
-        starts = np.concatenate([[cs[0]], cs[breaks + 1]])
-        ends = np.concatenate([cs[breaks], [cs[-1]]])
-        y0 = grid.origin_y + r * res
-        for s, e in zip(starts, ends):
-            x0 = grid.origin_x + s * res
-            runs.append(box(x0 - 1e-6, y0 - 1e-6, grid.origin_x + (e + 1) * res + 1e-6,
-                            y0 + res + 1e-6))
-    shape = unary_union(runs).simplify(res * 0.75)
+    padded = np.pad(mask, 1).astype(np.float32)
+    best, area = None, 0.0
+    for line in find_contours(padded, 0.5):
+        if len(line) < 4:
+            continue
+        ring = Polygon(line[:, ::-1])
+        if ring.is_valid and ring.area > area:
+            best, area = ring, ring.area
+    if best is None:
+        return np.zeros((0, 2))
+    shape = best.simplify(0.75)
     if isinstance(shape, MultiPolygon):
         shape = max(shape.geoms, key=lambda g: g.area)
     if not isinstance(shape, Polygon) or shape.is_empty:
         return np.zeros((0, 2))
-    return np.asarray(shape.exterior.coords)[:-1]
+    rc = np.asarray(shape.exterior.coords)[:-1]
+    res = grid.resolution
+    return np.stack([grid.origin_x + (rc[:, 0] - 0.5) * res,
+                     grid.origin_y + (rc[:, 1] - 0.5) * res], axis=1)
 
 
-def match_labels(previous: dict[str, np.ndarray], labels: np.ndarray, min_iou: float = 0.2
-                 ) -> dict[int, str | None]:
+def match_labels(previous: np.ndarray, labels: np.ndarray, min_iou: float = 0.2
+                 ) -> dict[int, int | None]:
     """Which previous room each new label continues (by overlap), or None for a new room.
 
-    A previous room keeps its id for the new label that overlaps it most; a label claimed by
-    no previous room is new."""
-    out: dict[int, str | None] = {}
-    taken: set[str] = set()
-    new_ids = [int(k) for k in np.unique(labels) if k > 0]
+    ``previous`` holds the previous rooms as labels 1..P on the same cells as ``labels``.
+    A previous room keeps its identity for the new label that covers most of it; a label
+    claimed by no previous room is new. The overlaps of all pairs come from one histogram."""
+    n_new = int(labels.max()) + 1
+    n_old = int(previous.max()) + 1
+    pairs = np.bincount((previous.astype(np.int64) * n_new + labels).ravel(),
+                        minlength=n_old * n_new).reshape(n_old, n_new)
+    old_size = pairs.sum(axis=1)
+    new_ids = [int(k) for k in np.flatnonzero(pairs[:, 1:].sum(axis=0)) + 1]
     scores = []
-    for k in new_ids:
-        m = labels == k
-        for rid, old in previous.items():
-            if old.shape != m.shape:
-                continue
-            inter = int((old & m).sum())
-            if inter == 0:
-                continue
-            frac_old = inter / max(int(old.sum()), 1)
-            scores.append((frac_old, k, rid))
-    for frac, k, rid in sorted(scores, reverse=True):
-        if k in out or rid in taken or frac < min_iou:
+    for j in range(1, n_old):
+        for k in np.flatnonzero(pairs[j, 1:]) + 1:
+            scores.append((pairs[j, k] / max(int(old_size[j]), 1), int(k), j))
+    out: dict[int, int | None] = {}
+    taken: set[int] = set()
+    for frac, k, j in sorted(scores, reverse=True):
+        if k in out or j in taken or frac < min_iou:
             continue
-        out[k] = rid
-        taken.add(rid)
+        out[k] = j
+        taken.add(j)
     for k in new_ids:
         out.setdefault(k, None)
     return out
