@@ -16,6 +16,7 @@ import numpy as np
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import room_tour
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.projection import panorama_points
 from sysnav.scene.builder import SceneGraphBuilder
 from sysnav.sim.generator import generate_world
 from sysnav.sim.raster import draw
@@ -25,7 +26,7 @@ from sysnav.types import Pose
 
 def evaluate(world, seed: int) -> dict:
     body = get_embodiment("wheeled")
-    sim = Simulator(WorldScene(world), body, SimConfig(panorama=None), seed=seed)
+    sim = Simulator(WorldScene(world), body, SimConfig(), seed=seed)
     occ = OccupancyMap(MapConfig.for_body(body), seed=seed)
     builder = SceneGraphBuilder()
     tour = room_tour(world, body, np.random.default_rng(seed), spacing=0.15)
@@ -34,6 +35,8 @@ def evaluate(world, seed: int) -> dict:
     for k, (x, y, yaw) in enumerate(tour[1:]):
         occ.update(obs.lidar, np.array([obs.pose.x, obs.pose.y, body.lidar_height]), 0.0,
                    body.radius)
+        if obs.panorama is not None:
+            occ.update_heights(panorama_points(obs.panorama.depth, obs.panorama.pose))
         if k % 20 == 0:
             t = time.perf_counter()
             builder.update_rooms(occ, obs.t)

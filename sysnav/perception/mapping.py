@@ -33,6 +33,7 @@ class MapConfig:
     hit: float = 0.9
     miss: float = 0.35
     clamp: float = 4.0
+    height_cap: float = 2.0
     occupied_threshold: float = 1.5
     free_threshold: float = -0.6
     initial_size: float = 40.0
@@ -154,6 +155,24 @@ class OccupancyMap:
             lr, lc = g.to_index(pts[low, :2])
             np.maximum.at(self.step, (lr, lc), rel_z[low])
         self.version += 1
+
+    def update_heights(self, points: np.ndarray, ground_z: float = 0.0) -> None:
+        """Raise ``top`` where camera depth points stand above the obstacle band.
+
+        The LiDAR is carried upside down and sees no higher than 7 degrees up, so from a
+        few metres a wall reads no taller than a cabinet; the panorama's depth sees the wall
+        up to the ceiling. Only heights up to ``height_cap`` (door height, below any
+        ceiling) count: a ray that reaches the ceiling over a sofa would make it a wall.
+        Only ``top`` changes; occupancy stays the LiDAR's."""
+        g = self.grid
+        if g is None or len(points) == 0:
+            return
+        pts = np.asarray(points, dtype=np.float32)
+        rel_z = pts[:, 2] - ground_z
+        keep = (rel_z > self.config.band_low) & (rel_z <= self.config.height_cap)
+        r, c = g.to_index(pts[keep, :2])
+        inside = g.contains(r, c)
+        np.maximum.at(self.top, (r[inside], c[inside]), rel_z[keep][inside])
 
     def occupied(self) -> np.ndarray:
         return self.logodds >= self.config.occupied_threshold

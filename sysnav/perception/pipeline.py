@@ -18,6 +18,7 @@ from sysnav.perception.detector import Detector, prompt_list
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.map_depth import map_depth_points
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.projection import panorama_points
 from sysnav.types import Detection, Observation
 
 
@@ -58,6 +59,7 @@ class Perception:
         pano = obs.panorama
         if pano is None:
             return out
+        self.map.update_heights(panorama_points(pano.depth, pano.pose), obs.pose.z)
         t1 = time.perf_counter()
         dets = self.detector.detect(pano.rgb, self.prompts, pano.image_id, pano.instance,
                                     pano.depth)

@@ -32,3 +32,21 @@ def pixel_rays(v: np.ndarray, u: np.ndarray, camera: Pose, width: int, height: i
     az = math.pi - 2 * math.pi * (np.asarray(u, float) + 0.5) / width + camera.yaw
     el = math.pi / 2 - math.pi * (np.asarray(v, float) + 0.5) / height
     return az, el
+
+
+def panorama_points(depth: np.ndarray, camera: Pose, stride: int = 4, upper_only: bool = True
+                    ) -> np.ndarray:
+    """Map-frame points (N x 3) of every ``stride``-th pixel of a range-depth panorama
+    (0 = no hit), from the upper half only when ``upper_only``: that is where the camera
+    sees what the upside-down LiDAR cannot, the walls above its 7-degree ceiling."""
+    h, w = depth.shape
+    rows = np.arange(stride // 2, h // 2 if upper_only else h, stride)
+    cols = np.arange(stride // 2, w, stride)
+    v, u = np.meshgrid(rows, cols, indexing="ij")
+    d = depth[v, u]
+    hit = d > 0
+    az, el = pixel_rays(v[hit], u[hit], camera, w, h)
+    r = d[hit].astype(np.float64)
+    flat = r * np.cos(el)
+    return np.stack([camera.x + flat * np.cos(az), camera.y + flat * np.sin(az),
+                     camera.z + r * np.sin(el)], axis=1)
