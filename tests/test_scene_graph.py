@@ -14,7 +14,7 @@ from sysnav.scene.builder import SceneGraphBuilder
 from sysnav.scene.graph import SCENE_GRAPH_FORMAT
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
-from sysnav.sim.world import Room, Wall, World
+from sysnav.sim.world import Door, Room, Wall, World
 from sysnav.types import Pose
 
 from tests.conftest import cached_world
@@ -50,6 +50,40 @@ def test_room_ids_stay_put_as_the_map_grows():
     (a, b), door = next(iter(builder.graph.room_edges.items()))
     assert {a, b} == {living, bedroom}
     assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 2.5) < 0.6
+
+
+def test_a_door_beside_a_short_wall_stub_still_splits_two_rooms():
+    """The door leaves a 0.55 m stub of wall to the corner: too short to read as a wall run,
+    and the upside-down LiDAR sees it no taller than a cabinet. The panorama's depth shows
+    it reaching up to the ceiling, so it is a wall and the door cuts the rooms apart."""
+    rooms = [Room("room_0", "living_room", [(0, 0), (5, 0), (5, 5), (0, 5)]),
+             Room("room_1", "bedroom", [(5, 0), (10, 0), (10, 5), (5, 5)])]
+    walls = [Wall((0, 0), (10, 0), 0.12), Wall((10, 0), (10, 5), 0.12),
+             Wall((10, 5), (0, 5), 0.12), Wall((0, 5), (0, 0), 0.12),
+             Wall((5, 0), (5, 5), 0.12)]
+    doors = [Door((5.0, 4.0), 0.9, 2.05, 1.5708, ["room_0", "room_1"])]
+    world = World("stub", rooms, walls, doors, [], 2.6)
+    body = get_embodiment("wheeled")
+    sim = Simulator(world, body, SimConfig(panorama_period=0.1))
+    perc = Perception(body, SimDetector(world, sim.scene.mesh, "ideal", seed=0), [])
+    builder = SceneGraphBuilder()
+    path = [(float(x), 2.0) for x in np.arange(2.5, 4.3, 0.3)] + \
+        [(4.3, float(y)) for y in np.arange(2.3, 4.1, 0.3)] + \
+        [(float(x), 4.0) for x in np.arange(4.6, 6.0, 0.3)] + \
+        [(6.0, float(y)) for y in np.arange(3.7, 1.9, -0.3)] + \
+        [(float(x), 2.0) for x in np.arange(6.3, 8.0, 0.3)]
+    obs = sim.reset(Pose(*path[0], 0.0, 0.0))
+    for x, y in path[1:]:
+        perc.update(obs)
+        obs = sim.place(Pose(x, y, 0.0, 0.0))
+    perc.update(obs)
+    builder.update_rooms(perc.map, obs.t)
+    g = builder.graph
+    assert len(g.rooms) == 2
+    xs = sorted(r.centroid[0] for r in g.rooms.values())
+    assert xs[0] < 5.0 < xs[1]
+    (door,) = g.room_edges.values()
+    assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 4.0) < 0.6
 
 
 def test_a_viewpoint_is_added_past_d_cover_and_not_before():
