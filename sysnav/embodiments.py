@@ -3,7 +3,9 @@
 The Mid-360 covers -7 to 52 degrees of elevation. Mounted upright at 0.75 m it cannot see the
 floor within 6 m, nor a coffee table within 2.7 m, so the robots here carry it upside down
 (``lidar_inverted``: -52 to 7 degrees), as legged robots commonly do: the floor is seen from
-under a metre out, and obstacles around the base are never blind.
+under a metre out. Only the humanoid's LiDAR, at 1.2 m, leaves a blind ring round the body
+(a 0.45 m coffee table is under every beam nearer than 0.59 m), which the base autonomy fills
+from the map (``Embodiment.lidar_blind_radius``).
 
 The simulator's kinematics and the base autonomy's motion modules both read these, so a robot
 is described once. Speeds in m/s and rad/s, accelerations per second, lengths in metres.
@@ -13,6 +15,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+
+MID360_SHALLOW = math.radians(7.0)
+MID360_STEEP = math.radians(52.0)
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,16 @@ class Embodiment:
     @property
     def holonomic(self) -> bool:
         return self.max_vy > 0.3 * self.max_vx
+
+    @property
+    def lidar_down(self) -> float:
+        """The steepest downward angle of the LiDAR's beams: 52 degrees inverted, 7 upright."""
+        return MID360_STEEP if self.lidar_inverted else MID360_SHALLOW
+
+    def lidar_blind_radius(self, height: float) -> float:
+        """How far out the LiDAR's lowest beam first comes down to ``height`` above the
+        ground: nearer than this, an obstacle no taller than ``height`` is under every beam."""
+        return max(self.lidar_height - height, 0.0) / math.tan(self.lidar_down)
 
 
 EMBODIMENTS: dict[str, Embodiment] = {

@@ -243,6 +243,22 @@ def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_plac
     assert nav.status == "reached" and sim.collisions == 0
 
 
+def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
+    """Apartment 732's first autonomy drive: the humanoid turns in place beside a 0.45 m
+    coffee table, then walks off along it. Its LiDAR at 1.2 m sees nothing that low within
+    0.59 m, so the table's edge left the scan as the robot closed in and the robot touched it
+    four times. The map's occupied cells under the beams now stay in the obstacle set."""
+    world = generate_world("apartment", 732)
+    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=732)
+    body = sim.body
+    assert body.lidar_blind_radius(0.45) > body.radius + 0.2
+    occ = OccupancyMap(MapConfig.for_body(body), seed=732)
+    nav = BaseAutonomy(body)
+    sim.reset(Pose(1.75, 3.25, 0.0, 0.0))
+    drive(sim, nav, occ, np.array([2.95, 4.25]), limit=60.0)
+    assert nav.status == "reached" and sim.collisions == 0
+
+
 def test_near_obstacles_every_body_keeps_a_walking_pace():
     """A quarter of the humanoid's top speed (0.15 m/s) left it walking whole apartments at
     a crawl; brushing past, every body still makes 0.25 m/s, up to its top speed."""

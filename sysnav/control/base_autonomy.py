@@ -89,8 +89,15 @@ class BaseAutonomy:
         self._facing = False
 
     def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
-        """Obstacle points near the robot: the latest scans' points in the obstacle band, and
-        map cells that are occupied or hold a step this body cannot climb."""
+        """Obstacle points near the robot: the latest scans' points in the obstacle band,
+        map cells that hold a step this body cannot climb, and occupied map cells in the
+        LiDAR's blind ring that are too low for any beam to reach from here.
+
+        The blind cells are the map's memory of what the scan can no longer see: the
+        humanoid walking up to a coffee table saw it from a metre away, then it passed under
+        its beams and was forgotten, and the robot touched it (autonomy apartment 732).
+        Cells whose observed top reaches the beams (walls, door jambs) are left to the scan,
+        which still sees them, so the map's coarser cells do not narrow the gaps."""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
         if self._scan_points is not None and len(self._scan_points):
             cells = occ.step[sl] > self.body.step_height
@@ -99,9 +106,25 @@ class BaseAutonomy:
             rel_z = pts[:, 2] - pose.z
             band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
             near = np.abs(pts[:, :2] - [pose.x, pose.y]).max(axis=1) <= self.config.local_window
-            return np.vstack([pts[band & near, :2], sub.to_world(r, c)])
+            out = [pts[band & near, :2], sub.to_world(r, c)]
+            blind = self.body.lidar_blind_radius(occ.config.band_low)
+            if blind > self.body.radius:
+                out.append(self._blind_cells(occ, pose, blind))
+            return np.vstack(out)
         r, c = np.nonzero(occ.blocked(self.body)[sl])
         return sub.to_world(r, c)
+
+    def _blind_cells(self, occ: OccupancyMap, pose: Pose, blind: float) -> np.ndarray:
+        sub, sl = occ.window((pose.x, pose.y), blind + occ.grid.resolution)
+        r, c = np.nonzero(occ.logodds[sl] >= occ.config.occupied_threshold)
+        xy = sub.to_world(r, c)
+        d = np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y)
+        beam = self.body.lidar_height - d * math.tan(self.body.lidar_down)
+        under = (d <= blind) & (occ.top[sl][r, c] < beam + occ.config.resolution)
+        # Each cell's nearest point to the robot, not its centre: the obstacle's edge may lie
+        # anywhere in the cell, and a centre half a cell too far let the body touch it.
+        half = sub.resolution / 2
+        return xy[under] + np.clip(np.array([pose.x, pose.y]) - xy[under], -half, half)
 
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
