@@ -188,7 +188,7 @@ class SceneGraphBuilder:
         for v in self.graph.viewpoints.values():
             v.room = self.room_at(v.position[:2])
         self._assign_object_rooms()
-        self._best_views()
+        self._best_views(fine, (r0, c0), label_to_id)
         self.graph.t = t
         self.new_rooms = new
         return new
@@ -278,11 +278,22 @@ class SceneGraphBuilder:
         for o in self.graph.objects.values():
             o.room = self.room_at(o.center[:2])
 
-    def _best_views(self) -> None:
-        for room in self.graph.rooms.values():
-            best, count = None, 0
-            for v in self.graph.viewpoints.values():
-                n = int(np.intersect1d(v.coverage, room.mask, assume_unique=True).size)
-                if n > count:
-                    best, count = v.id, n
-            room.best_view, room.best_view_cells = best, count
+    def _best_views(self, labels: np.ndarray, offset: tuple[int, int],
+                    label_to_id: dict[int, str]) -> None:
+        """Each room's best view: the viewpoint whose coverage holds most of its cells.
+        One label lookup and histogram per viewpoint, not one set intersection per room and
+        viewpoint (a 40-room building has hundreds of viewpoints)."""
+        g = self.grid
+        vps = list(self.graph.viewpoints.values())
+        n = int(labels.max()) + 1
+        counts = np.zeros((max(len(vps), 1), n), dtype=np.int64)
+        for i, v in enumerate(vps):
+            rr, cc = np.divmod(v.coverage, g.cols)
+            rr, cc = rr - offset[0], cc - offset[1]
+            ok = (rr >= 0) & (rr < labels.shape[0]) & (cc >= 0) & (cc < labels.shape[1])
+            counts[i] = np.bincount(labels[rr[ok], cc[ok]], minlength=n)
+        first_best = counts.argmax(axis=0)
+        for k, rid in label_to_id.items():
+            room = self.graph.rooms[rid]
+            i, c = int(first_best[k]), int(counts[first_best[k], k])
+            room.best_view, room.best_view_cells = (vps[i].id, c) if c > 0 else (None, 0)
