@@ -14,35 +14,20 @@ import time
 import numpy as np
 
 from sysnav.embodiments import get_embodiment
-from sysnav.eval.tour import room_tour
-from sysnav.perception.mapping import MapConfig, OccupancyMap
-from sysnav.perception.projection import panorama_points
+from sysnav.eval.tour import map_tour
 from sysnav.scene.builder import SceneGraphBuilder
 from sysnav.sim.generator import generate_world
 from sysnav.sim.raster import draw
-from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
-from sysnav.types import Pose
 
 
 def evaluate(world, seed: int) -> dict:
-    body = get_embodiment("wheeled")
-    sim = Simulator(WorldScene(world), body, SimConfig(), seed=seed)
-    occ = OccupancyMap(MapConfig.for_body(body), seed=seed)
     builder = SceneGraphBuilder()
-    tour = room_tour(world, body, np.random.default_rng(seed), spacing=0.15)
-    obs = sim.reset(Pose(*tour[0][:2], 0.0, tour[0][2]))
     update_ms = []
-    for k, (x, y, yaw) in enumerate(tour[1:]):
-        occ.update(obs.lidar, np.array([obs.pose.x, obs.pose.y, body.lidar_height]), 0.0,
-                   body.radius)
-        if obs.panorama is not None:
-            occ.update_heights(panorama_points(obs.panorama.depth, obs.panorama.pose))
+    for k, occ, obs in map_tour(world, get_embodiment("wheeled"), seed):
         if k % 20 == 0:
             t = time.perf_counter()
             builder.update_rooms(occ, obs.t)
             update_ms.append((time.perf_counter() - t) * 1000)
-        if sim.kin.collision.free(np.array([[x, y]]), body.radius)[0]:
-            obs = sim.place(Pose(x, y, 0.0, yaw))
     builder.update_rooms(occ, obs.t)
     g = occ.grid
     truth = {}

@@ -8,10 +8,12 @@ import json
 import numpy as np
 
 from sysnav.embodiments import get_embodiment
+from sysnav.eval.tour import map_tour, room_tour
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pipeline import Perception
 from sysnav.scene.builder import SceneGraphBuilder
 from sysnav.scene.graph import SCENE_GRAPH_FORMAT
+from sysnav.sim.raster import draw
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Door, Room, Wall, World
@@ -86,6 +88,25 @@ def test_a_door_beside_a_short_wall_stub_still_splits_two_rooms():
     assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 4.0) < 0.6
 
 
+def test_a_kitchen_lined_with_counters_is_a_room_of_its_own():
+    """Apartment 910's kitchen: counters and appliances along its walls leave 4.3 m2 of floor.
+    When every long run of occupied cells counted as wall, the counters walled that floor
+    down to nothing that could seed a room, and the dining room next door swallowed the
+    kitchen. Runs lower than furniture height no longer count as walls."""
+    world = cached_world("apartment", 910)
+    builder = SceneGraphBuilder()
+    for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 910):
+        pass
+    builder.update_rooms(occ, obs.t)
+    kitchen = next(r for r in world.rooms if r.type == "kitchen")
+    truth = np.zeros(occ.grid.shape, dtype=bool)
+    draw(truth, occ.grid, kitchen.shape)
+    truth &= occ.free()
+    ious = [(truth & m).sum() / (truth | m).sum()
+            for m in (builder.dense_mask(r.mask) for r in builder.graph.rooms.values())]
+    assert max(ious) >= 0.5
+
+
 def test_a_viewpoint_is_added_past_d_cover_and_not_before():
     pts = [(0.0, 0.0), (20.0, 0.0), (20.0, 2.4), (0.0, 2.4)]
     walls = [Wall(pts[i], pts[(i + 1) % 4], 0.12, 2.6) for i in range(4)]
@@ -116,7 +137,6 @@ def test_every_object_node_has_exactly_one_room_edge_and_export_is_valid():
     sim = Simulator(scene, body)
     perc = Perception(body, SimDetector(world, scene.mesh, "realistic", seed=2), [])
     builder = SceneGraphBuilder()
-    from sysnav.eval.tour import room_tour
     tour = room_tour(world, body, np.random.default_rng(1), spacing=0.12)
     obs = sim.reset(Pose(*tour[0][:2], 0.0, tour[0][2]))
     for x, y, yaw in tour[1:]:

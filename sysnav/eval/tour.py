@@ -7,13 +7,18 @@ These read the world's truth (they are evaluation tools, like the scorer) and pr
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
 from sysnav.embodiments import Embodiment
+from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.projection import panorama_points
+from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import Traversability, geodesic_field, traversability
 from sysnav.sim.world import World
 from sysnav.sim.raster import draw
+from sysnav.types import Observation, Pose
 
 _NB = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
 
@@ -75,3 +80,23 @@ def room_tour(world: World, body: Embodiment, rng: np.random.Generator, spacing:
     yaw = np.arctan2(np.gradient(y), np.gradient(x)) if len(x) > 1 else np.zeros(len(x))
     return [(float(a), float(b), float(math.remainder(c, 2 * math.pi)))
             for a, b, c in zip(x, y, yaw)]
+
+
+def map_tour(world: World, body: Embodiment, seed: int, spacing: float = 0.15
+             ) -> Iterator[tuple[int, OccupancyMap, Observation]]:
+    """Drive a ``room_tour`` by placing the robot pose by pose, folding every scan into a
+    map and every panorama's depth into its heights, as the agent's perception does; yields
+    (step, map, observation) after each update."""
+    sim = Simulator(WorldScene(world), body, SimConfig(), seed=seed)
+    occ = OccupancyMap(MapConfig.for_body(body), seed=seed)
+    tour = room_tour(world, body, np.random.default_rng(seed), spacing=spacing)
+    obs = sim.reset(Pose(*tour[0][:2], 0.0, tour[0][2]))
+    for k, nxt in enumerate(tour[1:] + [None]):
+        occ.update(obs.lidar, np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height]),
+                   obs.pose.z, body.radius)
+        if obs.panorama is not None:
+            occ.update_heights(panorama_points(obs.panorama.depth, obs.panorama.pose),
+                               obs.pose.z)
+        yield k, occ, obs
+        if nxt is not None and sim.kin.collision.free(np.array([nxt[:2]]), body.radius)[0]:
+            obs = sim.place(Pose(nxt[0], nxt[1], 0.0, nxt[2]))
