@@ -3,14 +3,16 @@
 matched and joined by a room-room edge), apartments and buildings, with open-plan spaces
 reported apart.
 
-Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10]``.
+Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10] [--workers 2]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from concurrent.futures import ProcessPoolExecutor
 
+import networkx as nx
 import numpy as np
 
 from sysnav.embodiments import get_embodiment
@@ -20,7 +22,19 @@ from sysnav.sim.generator import generate_world
 from sysnav.sim.raster import draw
 
 
-def evaluate(world, seed: int) -> dict:
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    union = int((a | b).sum())
+    return int((a & b).sum()) / union if union else 0.0
+
+
+def evaluate(kind: str, seed: int) -> dict:
+    """One full-coverage tour, scored against the world's rooms and doors.
+
+    Open plans are rooms joined by a wide opening (a living room, kitchen and dining room
+    with no wall between them, only stubs at the ends). No wall divides them, so they are
+    one space to a wall-based segmentation; they are scored apart: as rooms, and as one
+    space per connected open plan (the union of its rooms)."""
+    world = generate_world(kind, seed, 40 if kind == "building" else None)
     builder = SceneGraphBuilder()
     update_ms = []
     for k, occ, obs in map_tour(world, get_embodiment("wheeled"), seed):
@@ -35,26 +49,44 @@ def evaluate(world, seed: int) -> dict:
         m = np.zeros(g.shape, dtype=bool)
         draw(m, g, r.shape)
         truth[r.id] = m & occ.free()
-    open_plan = {rid for d in world.doors if d.extra.get("kind") == "opening" for rid in d.rooms}
+    openings = nx.Graph()
+    for d in world.doors:
+        if d.extra.get("kind") == "opening":
+            openings.add_edge(*d.rooms)
+    open_plan = set(openings.nodes)
     pred = {rid: builder.dense_mask(node.mask) for rid, node in builder.graph.rooms.items()}
     match = {}
     for tid, tm in truth.items():
         for pid, pm in pred.items():
-            inter = (tm & pm).sum()
-            union = (tm | pm).sum()
-            if union and inter / union >= 0.5:
+            if _iou(tm, pm) >= 0.5:
                 match[tid] = pid
+    # A found room belongs to the open plans if most of it lies in open-plan rooms.
+    on_plan = {pid for pid, pm in pred.items()
+               if max(truth, key=lambda t: int((truth[t] & pm).sum())) in open_plan}
+    spaces = [np.logical_or.reduce([truth[r] for r in comp])
+              for comp in nx.connected_components(openings)]
     doors = [d for d in world.doors if d.extra.get("kind") != "opening"]
-    found = 0
-    for d in doors:
+
+    def found(d) -> bool:
         a, b = (match.get(r) for r in d.rooms)
-        if a and b and (min(a, b), max(a, b)) in builder.graph.room_edges:
-            found += 1
+        return bool(a and b and (min(a, b), max(a, b)) in builder.graph.room_edges)
+
+    closed_doors = [d for d in doors if not set(d.rooms) & open_plan]
     return {"truth": len(truth), "pred": len(pred), "tp": len(match),
+            "truth_closed": len(truth) - len(open_plan),
             "tp_closed": sum(1 for t in match if t not in open_plan),
-            "truth_closed": sum(1 for t in truth if t not in open_plan),
+            "pred_closed": len(pred) - len(on_plan),
+            "pred_closed_tp": len({p for t, p in match.items() if t not in open_plan}),
             "open_truth": len(open_plan), "open_tp": sum(1 for t in match if t in open_plan),
-            "doors": len(doors), "doors_found": found, "update_ms": update_ms}
+            "spaces": len(spaces),
+            "spaces_tp": sum(any(_iou(sm, pm) >= 0.5 for pm in pred.values()) for sm in spaces),
+            "doors": len(doors), "doors_found": sum(map(found, doors)),
+            "doors_closed": len(closed_doors), "doors_closed_found": sum(map(found, closed_doors)),
+            "update_ms": update_ms}
+
+
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.3f}" if b else "n/a"
 
 
 def main() -> None:
@@ -62,6 +94,7 @@ def main() -> None:
     ap.add_argument("--apartments", type=int, default=100)
     ap.add_argument("--buildings", type=int, default=10)
     ap.add_argument("--seed", type=int, default=900)
+    ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args()
     for kind, n in (("apartment", args.apartments), ("building", args.buildings)):
         if n == 0:
@@ -69,18 +102,25 @@ def main() -> None:
         tot: dict[str, float] = {}
         ms: list[float] = []
         t0 = time.perf_counter()
-        for k in range(n):
-            world = generate_world(kind, args.seed + k, 40 if kind == "building" else None)
-            r = evaluate(world, args.seed + k)
-            ms += r.pop("update_ms")
-            for key, v in r.items():
-                tot[key] = tot.get(key, 0) + v
-        print(f"{n} {kind}s ({time.perf_counter() - t0:.0f} s): room precision "
-              f"{tot['tp'] / max(tot['pred'], 1):.3f}, recall {tot['tp'] / max(tot['truth'], 1):.3f}"
-              f" ({tot['tp']:.0f} matched of {tot['truth']:.0f} truth, {tot['pred']:.0f} found); "
-              f"rooms not in open plan: recall {tot['tp_closed'] / max(tot['truth_closed'], 1):.3f};"
-              f" open-plan rooms: recall {tot['open_tp'] / max(tot['open_truth'], 1):.3f} of "
-              f"{tot['open_truth']:.0f}; doorway recall {tot['doors_found'] / max(tot['doors'], 1):.3f}")
+        seeds = [args.seed + k for k in range(n)]
+        with ProcessPoolExecutor(args.workers) as pool:
+            for r in pool.map(evaluate, [kind] * n, seeds):
+                ms += r.pop("update_ms")
+                for key, v in r.items():
+                    tot[key] = tot.get(key, 0) + v
+        t = tot
+        print(f"{n} {kind}s ({time.perf_counter() - t0:.0f} s), {t['truth']:.0f} rooms, "
+              f"{t['doors']:.0f} doors:")
+        print(f"  every room: precision {_ratio(t['tp'], t['pred'])}, recall "
+              f"{_ratio(t['tp'], t['truth'])} ({t['tp']:.0f} matched, {t['pred']:.0f} found); "
+              f"doorway recall {_ratio(t['doors_found'], t['doors'])}")
+        print(f"  rooms off open plans ({t['truth_closed']:.0f}): precision "
+              f"{_ratio(t['pred_closed_tp'], t['pred_closed'])}, recall "
+              f"{_ratio(t['tp_closed'], t['truth_closed'])}; doorway recall between them "
+              f"{_ratio(t['doors_closed_found'], t['doors_closed'])} of {t['doors_closed']:.0f}")
+        print(f"  open plans: {t['open_truth']:.0f} rooms in {t['spaces']:.0f} spaces; recall "
+              f"as rooms {_ratio(t['open_tp'], t['open_truth'])}, as one space each "
+              f"{_ratio(t['spaces_tp'], t['spaces'])}")
         print(f"  room segmentation update: mean {np.mean(ms):.0f} ms, p95 "
               f"{np.percentile(ms, 95):.0f} ms")
 
