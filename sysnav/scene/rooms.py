@@ -3,11 +3,11 @@
 Walls are told from furniture by their points: cells whose points reach high (``top``, which
 the panorama's depth raises to the wall's full height where the upside-down LiDAR sees only
 its foot), or occupied cells in long straight runs (a morphological opening with line
-elements, the grid form of fitting planes to wall points) that stand taller than furniture. Dilating the walls by more than half a door's width
-cuts the free space at every doorway; each remaining connected component seeds a room, and the
-seeds grow back over all free space. Where two rooms' masks meet, the boundary is a doorway: a
-room-room edge. Room identity is kept as the map grows by matching each new segmentation to
-the previous rooms by overlap.
+elements, the grid form of fitting planes to wall points) that stand taller than furniture.
+Dilating the walls by more than half a door's width cuts the free space at every doorway;
+each remaining connected component seeds a room, and the seeds grow back over all free space.
+Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
+kept as the map grows by matching each new segmentation to the previous rooms by overlap.
 """
 
 from __future__ import annotations
