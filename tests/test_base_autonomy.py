@@ -228,19 +228,24 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
     assert np.linalg.norm(target) >= 0.5
 
 
+def _humanoid_drive(seed: int, start: tuple[float, float], goal: tuple[float, float],
+                    limit: float) -> tuple[str, int]:
+    """One autonomy drive in generated apartment ``seed``: (status, collisions)."""
+    world = generate_world("apartment", seed)
+    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=seed)
+    occ = OccupancyMap(MapConfig.for_body(sim.body), seed=seed)
+    nav = BaseAutonomy(sim.body)
+    sim.reset(Pose(start[0], start[1], 0.0, 0.0))
+    drive(sim, nav, occ, np.array(goal), limit=limit)
+    return nav.status, sim.collisions
+
+
 def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_place():
     """Apartment 702's first autonomy drive: the global path leaves the start one way, the
     carrot 1.8 m along it lies more than 90 degrees the other way. Turning to the carrot
     while the follower turned to the path kept the humanoid swinging in place until it was
     declared stuck at 15 s."""
-    world = generate_world("apartment", 702)
-    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=702)
-    body = sim.body
-    occ = OccupancyMap(MapConfig.for_body(body), seed=702)
-    nav = BaseAutonomy(body)
-    sim.reset(Pose(4.45, 2.35, 0.0, 0.0))
-    drive(sim, nav, occ, np.array([2.15, 0.75]), limit=90.0)
-    assert nav.status == "reached" and sim.collisions == 0
+    assert _humanoid_drive(702, (4.45, 2.35), (2.15, 0.75), limit=90.0) == ("reached", 0)
 
 
 def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
@@ -248,15 +253,9 @@ def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
     coffee table, then walks off along it. Its LiDAR at 1.2 m sees nothing that low within
     0.59 m, so the table's edge left the scan as the robot closed in and the robot touched it
     four times. The map's occupied cells under the beams now stay in the obstacle set."""
-    world = generate_world("apartment", 732)
-    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=732)
-    body = sim.body
-    assert body.lidar_blind_radius(0.45) > body.radius + 0.2
-    occ = OccupancyMap(MapConfig.for_body(body), seed=732)
-    nav = BaseAutonomy(body)
-    sim.reset(Pose(1.75, 3.25, 0.0, 0.0))
-    drive(sim, nav, occ, np.array([2.95, 4.25]), limit=60.0)
-    assert nav.status == "reached" and sim.collisions == 0
+    humanoid = get_embodiment("humanoid")
+    assert humanoid.lidar_blind_radius(0.45) > humanoid.radius + 0.2
+    assert _humanoid_drive(732, (1.75, 3.25), (2.95, 4.25), limit=60.0) == ("reached", 0)
 
 
 def test_near_obstacles_every_body_keeps_a_walking_pace():
