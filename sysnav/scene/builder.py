@@ -158,6 +158,9 @@ class SceneGraphBuilder:
         rooms: dict[str, RoomNode] = {}
         new: list[str] = []
         label_to_id: dict[int, str] = {}
+        # Per-room work on each room's bounding box: scanning the whole map once per room
+        # was most of an update in a 40-room building.
+        boxes = ndimage.find_objects(seg.labels)
         for k, j in match.items():
             area = float(sizes[k]) * g.resolution ** 2
             if area < self.config.rooms.min_room_area:
@@ -170,11 +173,17 @@ class SceneGraphBuilder:
             else:
                 rid = old_ids[j - 1]
                 node = self.graph.rooms[rid]
-            rr, cc = np.nonzero(fine == k)
-            node.mask = (rr + r0).astype(np.int64) * g.cols + (cc + c0)
-            node.polygon = mask_polygon(seg.labels == k, coarse)
+            box_r, box_c = boxes[k - 1]
+            sub = (slice(box_r.start * f, box_r.stop * f), slice(box_c.start * f, box_c.stop * f))
+            rr, cc = np.nonzero(fine[sub] == k)
+            rr, cc = rr + sub[0].start + r0, cc + sub[1].start + c0
+            node.mask = rr.astype(np.int64) * g.cols + cc
+            node.polygon = mask_polygon(seg.labels[box_r, box_c] == k, GridSpec(
+                coarse.origin_x + box_c.start * coarse.resolution,
+                coarse.origin_y + box_r.start * coarse.resolution, coarse.resolution,
+                box_r.stop - box_r.start, box_c.stop - box_c.start))
             node.area = area
-            cxy = g.to_world(rr + r0, cc + c0).mean(axis=0)
+            cxy = g.to_world(rr, cc).mean(axis=0)
             node.centroid = (float(cxy[0]), float(cxy[1]))
             rooms[rid] = node
             label_to_id[k] = rid
