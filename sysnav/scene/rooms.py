@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry import Polygon
 from skimage.measure import find_contours
 
 from sysnav.grid import GridSpec
@@ -108,24 +108,20 @@ def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
             best, area = ring, ring.area
     if best is None:
         return np.zeros((0, 2))
-    shape = best.simplify(0.75)
-    if isinstance(shape, MultiPolygon):
-        shape = max(shape.geoms, key=lambda g: g.area)
-    if not isinstance(shape, Polygon) or shape.is_empty:
-        return np.zeros((0, 2))
-    rc = np.asarray(shape.exterior.coords)[:-1]
+    rc = np.asarray(best.simplify(0.75).exterior.coords)[:-1]
     res = grid.resolution
     return np.stack([grid.origin_x + (rc[:, 0] - 0.5) * res,
                      grid.origin_y + (rc[:, 1] - 0.5) * res], axis=1)
 
 
-def match_labels(previous: np.ndarray, labels: np.ndarray, min_iou: float = 0.2
+def match_labels(previous: np.ndarray, labels: np.ndarray, min_share: float = 0.2
                  ) -> dict[int, int | None]:
     """Which previous room each new label continues (by overlap), or None for a new room.
 
     ``previous`` holds the previous rooms as labels 1..P on the same cells as ``labels``.
     A previous room keeps its identity for the new label that covers most of it; a label
-    claimed by no previous room is new. The overlaps of all pairs come from one histogram."""
+    claimed by no previous room is new, and so is one that covers less than ``min_share`` of
+    the room it overlaps most. The overlaps of all pairs come from one histogram."""
     n_new = int(labels.max()) + 1
     n_old = int(previous.max()) + 1
     pairs = np.bincount((previous.astype(np.int64) * n_new + labels).ravel(),
@@ -139,7 +135,7 @@ def match_labels(previous: np.ndarray, labels: np.ndarray, min_iou: float = 0.2
     out: dict[int, int | None] = {}
     taken: set[int] = set()
     for frac, k, j in sorted(scores, reverse=True):
-        if k in out or j in taken or frac < min_iou:
+        if k in out or j in taken or frac < min_share:
             continue
         out[k] = j
         taken.add(j)
