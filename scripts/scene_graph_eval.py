@@ -72,6 +72,27 @@ def evaluate(kind: str, seed: int) -> dict:
         return bool(a and b and (min(a, b), max(a, b)) in builder.graph.room_edges)
 
     closed_doors = [d for d in doors if not set(d.rooms) & open_plan]
+    # As spaces: each open plan is one unit (the union of its rooms), every other room one
+    # unit of its own; a door joins the units of its two rooms. This counts the doors onto a
+    # building's corridor, four segments joined by openings, which the two scores above
+    # cannot: the corridor is one room to the segmentation and none of its segments matches.
+    unit_of = {r: r for r in truth}
+    unit_mask = {r: m for r, m in truth.items() if r not in open_plan}
+    for comp, sm in zip(nx.connected_components(openings), spaces):
+        key = min(comp)
+        unit_mask[key] = sm
+        unit_of.update({r: key for r in comp})
+    unit_match = {}
+    for uid, um in unit_mask.items():
+        for pid, pm in pred.items():
+            if _iou(um, pm) >= 0.5:
+                unit_match[uid] = pid
+    unit_doors = [d for d in doors if unit_of[d.rooms[0]] != unit_of[d.rooms[1]]]
+
+    def found_unit(d) -> bool:
+        a, b = (unit_match.get(unit_of[r]) for r in d.rooms)
+        return bool(a and b and (min(a, b), max(a, b)) in builder.graph.room_edges)
+
     return {"truth": len(truth), "pred": len(pred), "tp": len(match),
             "truth_closed": len(truth) - len(open_plan),
             "tp_closed": sum(1 for t in match if t not in open_plan),
@@ -82,6 +103,9 @@ def evaluate(kind: str, seed: int) -> dict:
             "spaces_tp": sum(any(_iou(sm, pm) >= 0.5 for pm in pred.values()) for sm in spaces),
             "doors": len(doors), "doors_found": sum(map(found, doors)),
             "doors_closed": len(closed_doors), "doors_closed_found": sum(map(found, closed_doors)),
+            "units": len(unit_mask), "units_tp": len(unit_match),
+            "units_pred_tp": len(set(unit_match.values())),
+            "unit_doors": len(unit_doors), "unit_doors_found": sum(map(found_unit, unit_doors)),
             "update_ms": update_ms}
 
 
@@ -121,6 +145,10 @@ def main() -> None:
         print(f"  open plans: {t['open_truth']:.0f} rooms in {t['spaces']:.0f} spaces; recall "
               f"as rooms {_ratio(t['open_tp'], t['open_truth'])}, as one space each "
               f"{_ratio(t['spaces_tp'], t['spaces'])}")
+        print(f"  as spaces (each open plan one unit, {t['units']:.0f} units): precision "
+              f"{_ratio(t['units_pred_tp'], t['pred'])}, recall "
+              f"{_ratio(t['units_tp'], t['units'])}; doorway recall over every door "
+              f"{_ratio(t['unit_doors_found'], t['unit_doors'])} of {t['unit_doors']:.0f}")
         print(f"  room segmentation update: mean {np.mean(ms):.0f} ms, p95 "
               f"{np.percentile(ms, 95):.0f} ms")
 
