@@ -71,7 +71,8 @@ def realign(mask_idx: np.ndarray, old: GridSpec, new: GridSpec) -> np.ndarray:
 
 def _block_any(mask: np.ndarray, f: int) -> np.ndarray:
     rows, cols = mask.shape[0] // f * f, mask.shape[1] // f * f
-    return mask[:rows, :cols].reshape(rows // f, f, cols // f, f).any(axis=(1, 3))
+    # One axis at a time: numpy reduces two strided axes at once several times slower.
+    return mask[:rows, :cols].reshape(rows // f, f, cols // f, f).any(axis=3).any(axis=1)
 
 
 def _coarsen(occ: OccupancyMap, resolution: float
@@ -92,10 +93,11 @@ def _coarsen(occ: OccupancyMap, resolution: float
     r1 = min(g.rows // f * f, (rows_k[-1] + 2 * f) // f * f)
     c1 = min(g.cols // f * f, (cols_k[-1] + 2 * f) // f * f)
     sl = (slice(r0, r1), slice(c0, c1))
-    occupied = _block_any(occ.occupied()[sl], f)
-    free = _block_any(occ.free()[sl], f) & ~occupied
+    lo = occ.logodds[sl]
+    occupied = _block_any(lo >= occ.config.occupied_threshold, f)
+    free = _block_any(lo <= occ.config.free_threshold, f) & ~occupied
     rows, cols = (r1 - r0) // f, (c1 - c0) // f
-    top = occ.top[sl].reshape(rows, f, cols, f).max(axis=(1, 3))
+    top = occ.top[sl].reshape(rows, f, cols, f).max(axis=3).max(axis=1)
     coarse = GridSpec(g.origin_x + c0 * g.resolution, g.origin_y + r0 * g.resolution,
                       g.resolution * f, rows, cols)
     return free, occupied, top, coarse, (int(r0), int(c0))
@@ -127,6 +129,7 @@ class SceneGraphBuilder:
         self._next_vp = 0
         self.new_rooms: list[str] = []
         self._room_lookup: tuple[np.ndarray, GridSpec, dict[int, str]] | None = None
+        self._outlines: dict[str, tuple[tuple, np.ndarray]] = {}
 
     def _sync_grid(self, occ: OccupancyMap) -> None:
         if self.grid is not None and occ.grid != self.grid:
@@ -145,7 +148,8 @@ class SceneGraphBuilder:
         seg = segment_rooms(free, occupied, top, coarse, self.config.rooms)
         f = int(round(coarse.resolution / g.resolution))
         sl = (slice(r0, r0 + coarse.rows * f), slice(c0, c0 + coarse.cols * f))
-        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1) * occ.free()[sl]
+        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1) * \
+            (occ.logodds[sl] <= occ.config.free_threshold)
         old_ids = list(self.graph.rooms)
         previous = np.zeros(fine.shape, dtype=np.int32)
         for j, rid in enumerate(old_ids, start=1):
@@ -178,16 +182,17 @@ class SceneGraphBuilder:
             rr, cc = np.nonzero(fine[sub] == k)
             rr, cc = rr + sub[0].start + r0, cc + sub[1].start + c0
             node.mask = rr.astype(np.int64) * g.cols + cc
-            node.polygon = mask_polygon(seg.labels[box_r, box_c] == k, GridSpec(
+            node.polygon = self._outline(rid, seg.labels[box_r, box_c] == k, GridSpec(
                 coarse.origin_x + box_c.start * coarse.resolution,
                 coarse.origin_y + box_r.start * coarse.resolution, coarse.resolution,
                 box_r.stop - box_r.start, box_c.stop - box_c.start))
             node.area = area
-            cxy = g.to_world(rr, cc).mean(axis=0)
+            cxy = g.to_world(np.array([rr.mean()]), np.array([cc.mean()]))[0]
             node.centroid = (float(cxy[0]), float(cxy[1]))
             rooms[rid] = node
             label_to_id[k] = rid
         self.graph.rooms = rooms
+        self._outlines = {rid: v for rid, v in self._outlines.items() if rid in rooms}
         self._index_rooms(seg.labels, coarse, label_to_id)
         self.graph.room_edges = {}
         for (a, b), door in seg.doors.items():
@@ -201,6 +206,18 @@ class SceneGraphBuilder:
         self.graph.t = t
         self.new_rooms = new
         return new
+
+    def _outline(self, rid: str, mask: np.ndarray, box: GridSpec) -> np.ndarray:
+        """``mask_polygon`` of a room's coarse mask, traced again only when the mask or
+        where it lies has changed: in a 40-room building most rooms are the same from one
+        update to the next, and tracing every outline was a third of an update."""
+        key = (round(box.origin_x, 6), round(box.origin_y, 6), mask.shape, mask.tobytes())
+        cached = self._outlines.get(rid)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        polygon = mask_polygon(mask, box)
+        self._outlines[rid] = (key, polygon)
+        return polygon
 
     def dense_mask(self, flat: np.ndarray, grid: GridSpec | None = None) -> np.ndarray:
         """A boolean grid mask from flat cell indices (room masks are stored sparse), on
