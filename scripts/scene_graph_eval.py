@@ -63,8 +63,8 @@ def evaluate(kind: str, seed: int) -> dict:
     # A found room belongs to the open plans if most of it lies in open-plan rooms.
     on_plan = {pid for pid, pm in pred.items()
                if max(truth, key=lambda t: int((truth[t] & pm).sum())) in open_plan}
-    spaces = [np.logical_or.reduce([truth[r] for r in comp])
-              for comp in nx.connected_components(openings)]
+    plans = list(nx.connected_components(openings))
+    spaces = [np.logical_or.reduce([truth[r] for r in comp]) for comp in plans]
     doors = [d for d in world.doors if d.extra.get("kind") != "opening"]
 
     def found(d) -> bool:
@@ -78,7 +78,7 @@ def evaluate(kind: str, seed: int) -> dict:
     # cannot: the corridor is one room to the segmentation and none of its segments matches.
     unit_of = {r: r for r in truth}
     unit_mask = {r: m for r, m in truth.items() if r not in open_plan}
-    for comp, sm in zip(nx.connected_components(openings), spaces):
+    for comp, sm in zip(plans, spaces):
         key = min(comp)
         unit_mask[key] = sm
         unit_of.update({r: key for r in comp})

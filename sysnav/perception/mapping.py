@@ -174,11 +174,14 @@ class OccupancyMap:
         inside = g.contains(r, c)
         np.maximum.at(self.top, (r[inside], c[inside]), rel_z[keep][inside])
 
-    def occupied(self) -> np.ndarray:
-        return self.logodds >= self.config.occupied_threshold
+    def occupied(self, region: tuple[slice, slice] | None = None) -> np.ndarray:
+        """Occupied cells, of ``region`` only when given (cheaper than slicing the whole)."""
+        lo = self.logodds if region is None else self.logodds[region]
+        return lo >= self.config.occupied_threshold
 
-    def free(self) -> np.ndarray:
-        return self.logodds <= self.config.free_threshold
+    def free(self, region: tuple[slice, slice] | None = None) -> np.ndarray:
+        lo = self.logodds if region is None else self.logodds[region]
+        return lo <= self.config.free_threshold
 
     def known(self) -> np.ndarray:
         return self.occupied() | self.free()

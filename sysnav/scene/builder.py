@@ -93,9 +93,8 @@ def _coarsen(occ: OccupancyMap, resolution: float
     r1 = min(g.rows // f * f, (rows_k[-1] + 2 * f) // f * f)
     c1 = min(g.cols // f * f, (cols_k[-1] + 2 * f) // f * f)
     sl = (slice(r0, r1), slice(c0, c1))
-    lo = occ.logodds[sl]
-    occupied = _block_any(lo >= occ.config.occupied_threshold, f)
-    free = _block_any(lo <= occ.config.free_threshold, f) & ~occupied
+    occupied = _block_any(occ.occupied(sl), f)
+    free = _block_any(occ.free(sl), f) & ~occupied
     rows, cols = (r1 - r0) // f, (c1 - c0) // f
     top = occ.top[sl].reshape(rows, f, cols, f).max(axis=3).max(axis=1)
     coarse = GridSpec(g.origin_x + c0 * g.resolution, g.origin_y + r0 * g.resolution,
@@ -148,8 +147,7 @@ class SceneGraphBuilder:
         seg = segment_rooms(free, occupied, top, coarse, self.config.rooms)
         f = int(round(coarse.resolution / g.resolution))
         sl = (slice(r0, r0 + coarse.rows * f), slice(c0, c0 + coarse.cols * f))
-        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1) * \
-            (occ.logodds[sl] <= occ.config.free_threshold)
+        fine = np.repeat(np.repeat(seg.labels, f, axis=0), f, axis=1) * occ.free(sl)
         old_ids = list(self.graph.rooms)
         previous = np.zeros(fine.shape, dtype=np.int32)
         for j, rid in enumerate(old_ids, start=1):
@@ -216,6 +214,7 @@ class SceneGraphBuilder:
         if cached is not None and cached[0] == key:
             return cached[1]
         polygon = mask_polygon(mask, box)
+        polygon.flags.writeable = False  # shared with later updates while the room stays
         self._outlines[rid] = (key, polygon)
         return polygon
 
