@@ -27,6 +27,12 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return int((a & b).sum()) / union if union else 0.0
 
 
+def _match(truth: dict[str, np.ndarray], pred: dict[str, np.ndarray]) -> dict[str, str]:
+    """Each truth region's found room, where their IoU is at least 0.5 (at most one can be)."""
+    return {tid: pid for tid, tm in truth.items() for pid, pm in pred.items()
+            if _iou(tm, pm) >= 0.5}
+
+
 def evaluate(kind: str, seed: int) -> dict:
     """One full-coverage tour, scored against the world's rooms and doors.
 
@@ -55,11 +61,7 @@ def evaluate(kind: str, seed: int) -> dict:
             openings.add_edge(*d.rooms)
     open_plan = set(openings.nodes)
     pred = {rid: builder.dense_mask(node.mask) for rid, node in builder.graph.rooms.items()}
-    match = {}
-    for tid, tm in truth.items():
-        for pid, pm in pred.items():
-            if _iou(tm, pm) >= 0.5:
-                match[tid] = pid
+    match = _match(truth, pred)
     # A found room belongs to the open plans if most of it lies in open-plan rooms.
     on_plan = {pid for pid, pm in pred.items()
                if max(truth, key=lambda t: int((truth[t] & pm).sum())) in open_plan}
@@ -67,32 +69,27 @@ def evaluate(kind: str, seed: int) -> dict:
     spaces = [np.logical_or.reduce([truth[r] for r in comp]) for comp in plans]
     doors = [d for d in world.doors if d.extra.get("kind") != "opening"]
 
-    def found(d) -> bool:
-        a, b = (match.get(r) for r in d.rooms)
+    def joined(d, found: dict[str, str], unit: dict[str, str]) -> bool:
+        """Whether the found rooms of the door's two sides (their ``unit``s) share an edge."""
+        a, b = (found.get(unit[r]) for r in d.rooms)
         return bool(a and b and (min(a, b), max(a, b)) in builder.graph.room_edges)
 
+    room_of = {r: r for r in truth}
     closed_doors = [d for d in doors if not set(d.rooms) & open_plan]
     # As spaces: each open plan is one unit (the union of its rooms), every other room one
     # unit of its own; a door joins the units of its two rooms. This counts the doors onto a
     # building's corridor, four segments joined by openings, which the two scores above
     # cannot: the corridor is one room to the segmentation and none of its segments matches.
-    unit_of = {r: r for r in truth}
+    unit_of = dict(room_of)
     unit_mask = {r: m for r, m in truth.items() if r not in open_plan}
+    plan_keys = []
     for comp, sm in zip(plans, spaces):
         key = min(comp)
+        plan_keys.append(key)
         unit_mask[key] = sm
         unit_of.update({r: key for r in comp})
-    unit_match = {}
-    for uid, um in unit_mask.items():
-        for pid, pm in pred.items():
-            if _iou(um, pm) >= 0.5:
-                unit_match[uid] = pid
+    unit_match = _match(unit_mask, pred)
     unit_doors = [d for d in doors if unit_of[d.rooms[0]] != unit_of[d.rooms[1]]]
-
-    def found_unit(d) -> bool:
-        a, b = (unit_match.get(unit_of[r]) for r in d.rooms)
-        return bool(a and b and (min(a, b), max(a, b)) in builder.graph.room_edges)
-
     return {"truth": len(truth), "pred": len(pred), "tp": len(match),
             "truth_closed": len(truth) - len(open_plan),
             "tp_closed": sum(1 for t in match if t not in open_plan),
@@ -100,12 +97,14 @@ def evaluate(kind: str, seed: int) -> dict:
             "pred_closed_tp": len({p for t, p in match.items() if t not in open_plan}),
             "open_truth": len(open_plan), "open_tp": sum(1 for t in match if t in open_plan),
             "spaces": len(spaces),
-            "spaces_tp": sum(any(_iou(sm, pm) >= 0.5 for pm in pred.values()) for sm in spaces),
-            "doors": len(doors), "doors_found": sum(map(found, doors)),
-            "doors_closed": len(closed_doors), "doors_closed_found": sum(map(found, closed_doors)),
+            "spaces_tp": sum(k in unit_match for k in plan_keys),
+            "doors": len(doors), "doors_found": sum(joined(d, match, room_of) for d in doors),
+            "doors_closed": len(closed_doors),
+            "doors_closed_found": sum(joined(d, match, room_of) for d in closed_doors),
             "units": len(unit_mask), "units_tp": len(unit_match),
             "units_pred_tp": len(set(unit_match.values())),
-            "unit_doors": len(unit_doors), "unit_doors_found": sum(map(found_unit, unit_doors)),
+            "unit_doors": len(unit_doors),
+            "unit_doors_found": sum(joined(d, unit_match, unit_of) for d in unit_doors),
             "update_ms": update_ms}
 
 

@@ -186,6 +186,34 @@ def test_scene_graph_drawing_writes_a_picture(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
 
 
+def test_room_outlines_follow_their_rooms_as_the_map_grows():
+    """Outlines are kept from one update to the next while a room's mask stays the same; as
+    the map grows across the door, every update's outlines are those a fresh builder traces
+    on the same map, so no outline is left over from an older mask."""
+    world = two_rooms_world()
+    body = get_embodiment("wheeled")
+    sim = Simulator(world, body, SimConfig(panorama=None))
+    occ = OccupancyMap(MapConfig.for_body(body))
+    builder = SceneGraphBuilder()
+    sim.reset(Pose(1.5, 2.5, 0.0, 0.0))
+
+    def outlines(b: SceneGraphBuilder) -> list[bytes]:
+        return sorted(np.round(r.polygon, 9).tobytes() for r in b.graph.rooms.values())
+
+    changed = 0
+    before: list[bytes] = []
+    for x in np.arange(1.5, 8.5, 0.5):
+        _scan(sim, occ, body, Pose(float(x), 2.5, 0.0, 0.0))
+        builder.update_rooms(occ, float(x))
+        fresh = SceneGraphBuilder()
+        fresh.update_rooms(occ, float(x))
+        now = outlines(builder)
+        assert now == outlines(fresh)
+        changed += now != before
+        before = now
+    assert len(builder.graph.rooms) == 2 and changed >= 3
+
+
 def test_room_masks_follow_the_map_when_it_grows():
     """Rooms are segmented on the map of their time; asked for on a grown map, a room's mask
     covers the same world cells (an out-of-date mask once crashed the explorer)."""

@@ -180,6 +180,7 @@ class OccupancyMap:
         return lo >= self.config.occupied_threshold
 
     def free(self, region: tuple[slice, slice] | None = None) -> np.ndarray:
+        """Known-free cells, of ``region`` only when given."""
         lo = self.logodds if region is None else self.logodds[region]
         return lo <= self.config.free_threshold
 
