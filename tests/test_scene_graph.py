@@ -29,13 +29,17 @@ def _scan(sim, occ, body, pose):
     return obs
 
 
-def test_room_ids_stay_put_as_the_map_grows():
-    world = two_rooms_world()
+def _two_rooms():
+    """The simulator in the two-room world with the robot in the living room, an empty
+    map and a fresh builder."""
     body = get_embodiment("wheeled")
-    sim = Simulator(world, body, SimConfig(panorama=None))
-    occ = OccupancyMap(MapConfig.for_body(body))
-    builder = SceneGraphBuilder()
+    sim = Simulator(two_rooms_world(), body, SimConfig(panorama=None))
     sim.reset(Pose(1.5, 2.5, 0.0, 0.0))
+    return sim, OccupancyMap(MapConfig.for_body(body)), body, SceneGraphBuilder()
+
+
+def test_room_ids_stay_put_as_the_map_grows():
+    sim, occ, body, builder = _two_rooms()
     for x in np.arange(1.5, 4.0, 0.25):
         _scan(sim, occ, body, Pose(float(x), 2.5, 0.0, 0.0))
     builder.update_rooms(occ, 1.0)
@@ -190,12 +194,7 @@ def test_room_outlines_follow_their_rooms_as_the_map_grows():
     """Outlines are kept from one update to the next while a room's mask stays the same; as
     the map grows across the door, every update's outlines are those a fresh builder traces
     on the same map, so no outline is left over from an older mask."""
-    world = two_rooms_world()
-    body = get_embodiment("wheeled")
-    sim = Simulator(world, body, SimConfig(panorama=None))
-    occ = OccupancyMap(MapConfig.for_body(body))
-    builder = SceneGraphBuilder()
-    sim.reset(Pose(1.5, 2.5, 0.0, 0.0))
+    sim, occ, body, builder = _two_rooms()
 
     def outlines(b: SceneGraphBuilder) -> list[bytes]:
         return sorted(np.round(r.polygon, 9).tobytes() for r in b.graph.rooms.values())
