@@ -57,6 +57,29 @@ def test_carving_frees_the_cells_along_a_beam():
     assert m.occupied()[r, c]
 
 
+def test_a_step_needs_two_scans_and_one_stray_floor_return_makes_none():
+    """A 12 cm platform scanned from two poses is a step too high for the wheeled robot; one
+    outlying floor return 8.5 cm up, in a cell no other scan puts a low return in, is not
+    (autonomy apartment 715: such a return stood as a step in a 0.9 m gap for good)."""
+    body = get_embodiment("wheeled")
+    step = WorldObject("obj_0", "step", (4.0, 3.0, 0.06), (1.0, 1.0, 0.12), 0.0, "gray", {},
+                       "room_0")
+    world = box_room(8.0, 6.0, objects=[step])
+    sim = Simulator(world, body, SimConfig(panorama=None))
+    m = OccupancyMap(MapConfig.for_body(body))
+    stray = np.array([[2.0, 1.5, 0.085]], dtype=np.float32)
+    for k, x in enumerate((2.4, 2.5)):
+        obs = sim.place(Pose(x, 3.0, 0.0, 0.0))
+        points = np.vstack([obs.lidar, stray]) if k == 0 else obs.lidar
+        m.update(points, np.array([x, 3.0, body.lidar_height]), 0.0, body.radius)
+    g = m.grid
+    r, c = g.to_index(np.array([3.6, 3.0]))
+    assert m.step[r, c] > body.step_height and m.blocked(body)[r, c]
+    r, c = g.to_index(stray[0, :2])
+    assert m.step_peak[r, c] > body.step_height
+    assert m.step[r, c] <= body.step_height and not m.blocked(body)[r, c]
+
+
 def test_map_grows_and_tracks_a_room():
     body = get_embodiment("wheeled")
     world = box_room(30.0, 6.0)

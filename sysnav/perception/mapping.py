@@ -6,7 +6,10 @@ returns, from the low part of beams (where a beam runs below ``band_low`` it wou
 obstacle there) and from the robot's own footprint. A beam passing high over a cell says
 nothing about a coffee table beneath it, so the high part of a beam carves nothing; the rest
 stays unknown. Points below the band feed the terrain layer: ground height
-and the height of low steps per cell, from which each embodiment reads what it can cross; the
+and the height of low steps per cell, from which each embodiment reads what it can cross. A
+cell's step is the second-highest of its scans' highest low returns: one outlying floor return
+would otherwise be a step forever (a phantom step held a wheeled robot in a 0.9 m gap,
+autonomy apartment 715), while a real step is seen again by the next scan. The
 highest point seen per cell (``top``) tells walls from furniture for room segmentation.
 The grid grows in whole chunks when the robot sees past its edge, so one map serves an
 apartment or a 2,000 m2 building.
@@ -51,6 +54,7 @@ class OccupancyMap:
         self.logodds = np.zeros((0, 0), dtype=np.float32)
         self.ground = np.zeros((0, 0), dtype=np.float32)
         self.step = np.zeros((0, 0), dtype=np.float32)
+        self.step_peak = np.zeros((0, 0), dtype=np.float32)
         self.top = np.zeros((0, 0), dtype=np.float32)
         self.rng = np.random.default_rng(seed)
         self.version = 0
@@ -60,13 +64,16 @@ class OccupancyMap:
         lo = np.zeros(grid.shape, dtype=np.float32)
         gr = np.full(grid.shape, np.nan, dtype=np.float32)
         st = np.zeros(grid.shape, dtype=np.float32)
+        pk = np.zeros(grid.shape, dtype=np.float32)
         tp = np.zeros(grid.shape, dtype=np.float32)
         if old is not None:
             r0 = int(round((old.origin_y - grid.origin_y) / grid.resolution))
             c0 = int(round((old.origin_x - grid.origin_x) / grid.resolution))
             sl = (slice(r0, r0 + old.rows), slice(c0, c0 + old.cols))
             lo[sl], gr[sl], st[sl], tp[sl] = self.logodds, self.ground, self.step, self.top
+            pk[sl] = self.step_peak
         self.logodds, self.ground, self.step, self.top = lo, gr, st, tp
+        self.step_peak = pk
 
     def _ensure(self, xy_min: np.ndarray, xy_max: np.ndarray) -> None:
         c = self.config
@@ -153,7 +160,13 @@ class OccupancyMap:
             np.maximum.at(self.top, (tr, tc), rel_z[high])
         if low.any():
             lr, lc = g.to_index(pts[low, :2])
-            np.maximum.at(self.step, (lr, lc), rel_z[low])
+            cells, which = np.unique(lr * g.cols + lc, return_inverse=True)
+            scan_max = np.zeros(len(cells), dtype=np.float32)
+            np.maximum.at(scan_max, which, rel_z[low])
+            sr, sc = np.divmod(cells, g.cols)
+            peak = self.step_peak[sr, sc]
+            self.step[sr, sc] = np.maximum(self.step[sr, sc], np.minimum(peak, scan_max))
+            self.step_peak[sr, sc] = np.maximum(peak, scan_max)
         self.version += 1
 
     def update_heights(self, points: np.ndarray, ground_z: float = 0.0) -> None:
