@@ -12,12 +12,14 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import ndimage
 
 from sysnav.control.global_planner import PlannerConfig, plan_path
 from sysnav.control.local_planner import LocalPlan, LocalPlanner, LocalPlannerConfig
 from sysnav.control.motion import motion_module, speed_scale
 from sysnav.embodiments import Embodiment
 from sysnav.perception.mapping import OccupancyMap
+from sysnav.perception.scan_filter import denoise_ranges
 from sysnav.types import Command, Pose
 
 
@@ -38,6 +40,7 @@ class AutonomyConfig:
     still_window: float = 15.0
     still_radius: float = 0.5
     face_release: float = 0.5
+    denoise_radius: float = 1.6
 
 
 class BaseAutonomy:
@@ -89,24 +92,37 @@ class BaseAutonomy:
         self._facing = False
 
     def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
-        """Obstacle points near the robot: the latest scans' points in the obstacle band,
-        map cells that hold a step this body cannot climb, and occupied map cells in the
-        LiDAR's blind ring that are too low for any beam to reach from here.
+        """Obstacle points near the robot: the latest scans' points in the obstacle band
+        (range-denoised within ``denoise_radius``, where gaps are judged: the raw nearest
+        point lies 6 cm in front of a wall), map cells that hold a step this body cannot
+        climb, and occupied map cells in the LiDAR's blind ring that are too low for any
+        beam to reach from here.
 
         The blind cells are the map's memory of what the scan can no longer see: the
         humanoid walking up to a coffee table saw it from a metre away, then it passed under
         its beams and was forgotten, and the robot touched it (autonomy apartment 732).
         Cells whose observed top reaches the beams (walls, door jambs) are left to the scan,
-        which still sees them, so the map's coarser cells do not narrow the gaps."""
+        which still sees them, so the map's coarser cells do not narrow the gaps. A blind
+        cell stands at its centre: range noise already fills the cell in front of a
+        surface, and moving it half a cell nearer as well read a coffee table 9 cm nearer
+        than it was, closing a gap with 7 cm to spare a side (apartment 706, humanoid)."""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
         if self._scan_points is not None and len(self._scan_points):
             cells = occ.step[sl] > self.body.step_height
-            r, c = np.nonzero(cells)
+            # A wall's foot is a "step" too: its low returns, spread by range noise, fill
+            # the cell in front of it, 5 cm nearer than its face. The scan's band points
+            # already stand for anything tall, so only steps away from tall cells count.
+            tall = ndimage.binary_dilation(occ.top[sl] >= occ.config.band_low,
+                                           structure=np.ones((3, 3), dtype=bool))
+            r, c = np.nonzero(cells & ~tall)
             pts = self._scan_points
             rel_z = pts[:, 2] - pose.z
             band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
-            near = np.abs(pts[:, :2] - [pose.x, pose.y]).max(axis=1) <= self.config.local_window
-            out = [pts[band & near, :2], sub.to_world(r, c)]
+            off = np.abs(pts[:, :2] - [pose.x, pose.y]).max(axis=1)
+            close = band & (off <= self.config.denoise_radius)
+            far = band & (off > self.config.denoise_radius) & (off <= self.config.local_window)
+            origin = np.array([pose.x, pose.y, pose.z + self.body.lidar_height])
+            out = [denoise_ranges(pts[close], origin)[:, :2], pts[far, :2], sub.to_world(r, c)]
             blind = self.body.lidar_blind_radius(occ.config.band_low)
             if blind > self.body.radius:
                 out.append(self._blind_cells(occ, pose, blind))
@@ -121,10 +137,7 @@ class BaseAutonomy:
         d = np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y)
         beam = self.body.lidar_height - d * math.tan(self.body.lidar_down)
         under = (d <= blind) & (occ.top[sl][r, c] < beam + occ.config.resolution)
-        # Each cell's nearest point to the robot, not its centre: the obstacle's edge may lie
-        # anywhere in the cell, and a centre half a cell too far let the body touch it.
-        half = sub.resolution / 2
-        return xy[under] + np.clip(np.array([pose.x, pose.y]) - xy[under], -half, half)
+        return xy[under]
 
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
