@@ -304,3 +304,61 @@ def test_a_replan_that_lengthens_the_route_restarts_the_progress_check():
     nav._replan(occ, obs.pose, 2.0)
     assert nav.path is not None and nav._remaining(obs.pose) > straight + 0.3
     assert nav._progress == []
+
+
+def test_the_local_obstacles_beside_a_wall_stand_where_its_face_is():
+    """Beside a wall 0.45 m away, after twenty scans, the nearest local obstacle point lies
+    within 3.5 cm of the face for every body. The raw scan's nearest point lies 6 cm in
+    front of it (the nearest of hundreds of returns with 2 cm range noise), and so did the
+    map's step cells at the wall's foot: gaps with 7 cm to spare a side read closed
+    (autonomy apartments 706, 730)."""
+    face = 0.06
+    for name in ("wheeled", "quadruped", "humanoid"):
+        sim = Simulator(corridor(8.0, 2.4), name, SimConfig(panorama=None), seed=1)
+        body = sim.body
+        occ = OccupancyMap(MapConfig.for_body(body), seed=1)
+        nav = BaseAutonomy(body)
+        for k in range(20):
+            obs = sim.place(Pose(4.0 - 0.02 * k, face + 0.45, 0.0, 0.0))
+            occ.update(obs.lidar, np.array([obs.pose.x, obs.pose.y, body.lidar_height]),
+                       0.0, body.radius)
+        nav.set_waypoint(np.array([1.0, 1.2]))
+        nav.step(obs.pose, occ, obs.t, False, obs.lidar)
+        points = nav._obstacles(occ, obs.pose)
+        nearest = np.hypot(points[:, 0] - obs.pose.x, points[:, 1] - obs.pose.y).min()
+        assert 0.45 - 0.035 < nearest < 0.45 + 0.01, (name, nearest)
+
+
+def test_the_global_planner_takes_the_widest_of_tight_gaps():
+    """A wall across the map has two gaps that both fail the normal margin: a narrow one on
+    the straight line and a wider one 2 m aside. The fallback takes the wider although it is
+    longer, and the narrow one only when it is the only way (apartment 728: a flat fallback
+    cost took a gap 2.5 cm wider than the robot while a door with 7 cm to spare lay near)."""
+    from sysnav.control.global_planner import PlannerConfig, cost_grid, plan_path
+    from sysnav.grid import GridSpec
+
+    grid = GridSpec(0.0, 0.0, 0.04, 150, 150)
+    radius, cfg = 0.3, PlannerConfig()
+    start, goal = np.array([3.0, 1.0]), np.array([3.0, 5.0])
+    narrow, wide = slice(69, 82), slice(118, 133)
+
+    def wall(gaps: list[slice]) -> np.ndarray:
+        blocked = np.zeros(grid.shape, dtype=bool)
+        blocked[75, :] = True
+        for gap in gaps:
+            blocked[75, gap] = False
+        return blocked
+
+    free = np.ones(grid.shape, dtype=bool)
+    both = wall([narrow, wide])
+    _, clearance = cost_grid(both, free, grid.resolution, radius)
+    assert radius + cfg.tight_margin < clearance[75, narrow].max() < radius
+    assert radius < clearance[75, wide].max() < radius + cfg.margin
+
+    def crossing(path: np.ndarray) -> float:
+        return float(path[np.argmin(np.abs(path[:, 1] - 3.02)), 0])
+
+    path = plan_path(grid, both, free, start, goal, radius, cfg)
+    assert path is not None and abs(crossing(path) - 5.02) < 0.2
+    path = plan_path(grid, wall([narrow]), free, start, goal, radius, cfg)
+    assert path is not None and abs(crossing(path) - 3.02) < 0.2

@@ -8,7 +8,7 @@ middle of corridors and doorways.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -27,17 +27,30 @@ class PlannerConfig:
     clearance_soft: float = 0.6
     margin: float = 0.05
     tight_margin: float = -0.08
+    tight_weight: float = 40.0
     window_margin: float = 8.0
 
 
 def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, radius: float,
-              cfg: PlannerConfig = PlannerConfig()) -> tuple[np.ndarray, np.ndarray]:
-    """Per-cell traversal cost (inf where the robot does not fit) and the clearance field."""
+              cfg: PlannerConfig = PlannerConfig(), tight: bool = False
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Per-cell traversal cost (inf where the robot does not fit) and the clearance field.
+
+    ``tight`` lets the robot into cells down to ``tight_margin``, at a cost that rises from
+    nothing at ``margin`` to ``tight_weight`` at ``tight_margin``: among passages that all
+    look tight on the map, the route takes the widest unless it is much longer. With one
+    flat cost the shortest won, and the robot drove at a gap 2.5 cm wider than itself while
+    a door with 7 cm to spare lay a few metres further (autonomy apartment 728)."""
     clearance = ndimage.distance_transform_edt(~blocked) * resolution
     cost = np.where(known_free, 1.0, cfg.unknown_cost)
     soft = np.clip((cfg.clearance_soft - (clearance - radius)) / cfg.clearance_soft, 0.0, 1.0)
     cost = cost + cfg.clearance_weight * soft
-    cost[clearance <= radius + cfg.margin] = np.inf
+    limit = cfg.margin
+    if tight and cfg.tight_margin < cfg.margin:
+        limit = cfg.tight_margin
+        band = (radius + cfg.margin - clearance) / (cfg.margin - cfg.tight_margin)
+        cost = cost + cfg.tight_weight * np.clip(band, 0.0, 1.0)
+    cost[clearance <= radius + limit] = np.inf
     return cost, clearance
 
 
@@ -55,13 +68,13 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
     """
     path = _plan(grid, blocked, known_free, start, goal, radius, cfg)
     if path is None and cfg.tight_margin < cfg.margin:
-        path = _plan(grid, blocked, known_free, start, goal, radius,
-                     replace(cfg, margin=cfg.tight_margin))
+        path = _plan(grid, blocked, known_free, start, goal, radius, cfg, tight=True)
     return path
 
 
 def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np.ndarray,
-          goal: np.ndarray, radius: float, cfg: PlannerConfig) -> np.ndarray | None:
+          goal: np.ndarray, radius: float, cfg: PlannerConfig, tight: bool = False
+          ) -> np.ndarray | None:
     pts = np.vstack([start, goal])
     lo = pts.min(0) - cfg.window_margin
     hi = pts.max(0) + cfg.window_margin
@@ -69,7 +82,7 @@ def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np
     r0, c0 = max(int(r0), 0), max(int(c0), 0)
     r1, c1 = min(int(r1) + 1, grid.rows), min(int(c1) + 1, grid.cols)
     sub = (slice(r0, r1), slice(c0, c1))
-    cost, _ = cost_grid(blocked[sub], known_free[sub], grid.resolution, radius, cfg)
+    cost, _ = cost_grid(blocked[sub], known_free[sub], grid.resolution, radius, cfg, tight)
     sr, sc = grid.to_index(start)
     gr, gc = grid.to_index(goal)
     s = (int(sr) - r0, int(sc) - c0)
@@ -81,7 +94,8 @@ def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np
     g = _nearest_passable(cost, g, int(round(0.5 / grid.resolution)))
     if g is None:
         return None
-    escape = int(np.ceil((radius + cfg.margin) / grid.resolution)) + 1
+    limit = cfg.tight_margin if tight else cfg.margin
+    escape = int(np.ceil((radius + limit) / grid.resolution)) + 1
     cum, mcp = sweep_from(cost, s, escape, [g])
     if not np.isfinite(cum[g]):
         return None
