@@ -3,7 +3,10 @@ embodiment, on the robot's own LiDAR map; print the share reached, collisions an
 
 Run: ``python scripts/autonomy_eval.py [--worlds 50] [--waypoints 10] [--workers 2]``.
 The waypoints are drawn from the truth traversability grid (the script is the examiner); the
-robot sees only its LiDAR.
+robot sees only its LiDAR. Each drive also records how much room its widest route leaves a
+side (``spare``: on the simulator's 2.5 cm collision grid, beyond the clearance at which a
+collision is counted), so a share reached can be read for routes a robot with a 2 cm-noise
+LiDAR can be asked to thread.
 """
 
 from __future__ import annotations
@@ -21,12 +24,32 @@ from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.sim.generator import generate_world
+from sysnav.sim.kinematics import CollisionMap
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import body_traversability
 from sysnav.types import Pose
 
 EMBODIMENTS = ("wheeled", "quadruped", "humanoid")
-ROOMY_MARGIN = 0.07
+ROOMY_MARGIN = 0.05
+
+
+def route_spare(cm: CollisionMap, a: np.ndarray, b: np.ndarray, radius: float) -> float:
+    """Room a side left by the widest route from ``a`` to ``b``: the largest clearance
+    level whose free region joins the two (bisection, 1 mm), less the collision clearance.
+
+    Measured on the collision grid itself: the 10 cm truth grid the waypoints come from read
+    a corridor 0.325 m from its walls as 0.40 (autonomy apartment 728)."""
+    g = cm.grid
+    ia, ib = g.to_index(np.asarray(a, dtype=float)), g.to_index(np.asarray(b, dtype=float))
+    lo, hi = 0.0, float(min(cm.clearance[ia], cm.clearance[ib]))
+    while hi - lo > 1e-3:
+        mid = (lo + hi) / 2
+        labels, _ = ndimage.label(cm.clearance > mid)
+        if labels[ia] > 0 and labels[ia] == labels[ib]:
+            lo = mid
+        else:
+            hi = mid
+    return lo - radius - cm.margin
 
 
 def run_world(args: tuple[int, int, float, tuple[str, ...]]) -> list[dict]:
@@ -39,8 +62,6 @@ def run_world(args: tuple[int, int, float, tuple[str, ...]]) -> list[dict]:
         rng = np.random.default_rng(seed)
         trav = body_traversability(world, body)
         ok = trav.largest_component() & (trav.clearance > body.radius + 0.2)
-        roomy = trav.free & (trav.clearance > body.radius + ROOMY_MARGIN)
-        labels, _ = ndimage.label(roomy, structure=np.ones((3, 3)))
         rows, cols = np.nonzero(ok)
         picks = rng.choice(len(rows), size=n_wp + 1, replace=False)
         pts = trav.grid.to_world(rows[picks], cols[picks])
@@ -48,12 +69,11 @@ def run_world(args: tuple[int, int, float, tuple[str, ...]]) -> list[dict]:
         occ = OccupancyMap(MapConfig.for_body(body), seed=seed)
         nav = BaseAutonomy(body)
         obs = sim.reset(Pose(float(pts[0, 0]), float(pts[0, 1]), 0.0, 0.0))
+        cm = scene.collision(body)
         ctl_ms = []
         for goal in pts[1:]:
             nav.set_waypoint(goal)
-            a = labels[trav.grid.to_index(np.array([obs.pose.x, obs.pose.y]))]
-            b = labels[trav.grid.to_index(goal)]
-            roomy_path = bool(a > 0 and a == b)
+            spare = route_spare(cm, np.array([obs.pose.x, obs.pose.y]), goal, body.radius)
             t0, p0, c0 = sim.t, sim.path_length, sim.collisions
             start = (obs.pose.x, obs.pose.y)
             while sim.t - t0 < limit:
@@ -66,7 +86,7 @@ def run_world(args: tuple[int, int, float, tuple[str, ...]]) -> list[dict]:
                     break
                 obs = sim.step(cmd)
             out.append({"world": seed, "embodiment": name, "reached": nav.status == "reached",
-                        "roomy": roomy_path,
+                        "spare": round(spare, 3),
                         "status": nav.status, "collisions": sim.collisions - c0,
                         "time": sim.t - t0, "distance": sim.path_length - p0,
                         "start": [round(float(p), 2) for p in start],
@@ -109,10 +129,10 @@ def main() -> None:
         for r in rs:
             if not r["reached"]:
                 fails[r["status"]] = fails.get(r["status"], 0) + 1
-        roomy = [r for r in rs if r["roomy"]]
+        roomy = [r for r in rs if r["spare"] >= ROOMY_MARGIN]
         roomy_ok = sum(r["reached"] for r in roomy)
         print(f"{name:9s}: reached {len(reached)}/{len(rs)} = {len(reached) / len(rs):.3f} "
-              f"(where every passage leaves {ROOMY_MARGIN * 100:.0f} cm a side: "
+              f"(where a route leaves {ROOMY_MARGIN * 100:.0f} cm a side: "
               f"{roomy_ok}/{len(roomy)} = {roomy_ok / max(len(roomy), 1):.3f}), "
               f"collisions {sum(r['collisions'] for r in rs)}, mean speed {speed:.2f} m/s, "
               f"control step {np.mean([r['ctl_ms'] for r in rs]):.2f} ms, failures {fails}")
