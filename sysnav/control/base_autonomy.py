@@ -102,10 +102,9 @@ class BaseAutonomy:
         humanoid walking up to a coffee table saw it from a metre away, then it passed under
         its beams and was forgotten, and the robot touched it (autonomy apartment 732).
         Cells whose observed top reaches the beams (walls, door jambs) are left to the scan,
-        which still sees them, so the map's coarser cells do not narrow the gaps. A blind
-        cell stands at its centre: range noise already fills the cell in front of a
-        surface, and moving it half a cell nearer as well read a coffee table 9 cm nearer
-        than it was, closing a gap with 7 cm to spare a side (apartment 706, humanoid)."""
+        which still sees them, so the map's coarser cells do not narrow the gaps. (A cell
+        centre, tried instead of the nearest point, let the humanoid brush the 732 coffee
+        table again; the nearest point reads the 706 coffee table 9 cm nearer than it is.)"""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
         if self._scan_points is not None and len(self._scan_points):
             cells = occ.step[sl] > self.body.step_height
@@ -137,7 +136,10 @@ class BaseAutonomy:
         d = np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y)
         beam = self.body.lidar_height - d * math.tan(self.body.lidar_down)
         under = (d <= blind) & (occ.top[sl][r, c] < beam + occ.config.resolution)
-        return xy[under]
+        # Each cell's nearest point to the robot, not its centre: the obstacle's edge may lie
+        # anywhere in the cell, and a centre half a cell too far let the body touch it.
+        half = sub.resolution / 2
+        return xy[under] + np.clip(np.array([pose.x, pose.y]) - xy[under], -half, half)
 
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
