@@ -30,6 +30,10 @@ class PlannerConfig:
     tight_weight: float = 40.0
     window_margin: float = 8.0
 
+    def limit(self, tight: bool) -> float:
+        """The clearance beyond the radius below which a cell is impassable."""
+        return min(self.tight_margin, self.margin) if tight else self.margin
+
 
 def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, radius: float,
               cfg: PlannerConfig = PlannerConfig(), tight: bool = False
@@ -45,9 +49,8 @@ def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, ra
     cost = np.where(known_free, 1.0, cfg.unknown_cost)
     soft = np.clip((cfg.clearance_soft - (clearance - radius)) / cfg.clearance_soft, 0.0, 1.0)
     cost = cost + cfg.clearance_weight * soft
-    limit = cfg.margin
-    if tight and cfg.tight_margin < cfg.margin:
-        limit = cfg.tight_margin
+    limit = cfg.limit(tight)
+    if limit < cfg.margin:
         band = (radius + cfg.margin - clearance) / (cfg.margin - cfg.tight_margin)
         cost = cost + cfg.tight_weight * np.clip(band, 0.0, 1.0)
     cost[clearance <= radius + limit] = np.inf
@@ -94,8 +97,7 @@ def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np
     g = _nearest_passable(cost, g, int(round(0.5 / grid.resolution)))
     if g is None:
         return None
-    limit = cfg.tight_margin if tight else cfg.margin
-    escape = int(np.ceil((radius + limit) / grid.resolution)) + 1
+    escape = int(np.ceil((radius + cfg.limit(tight)) / grid.resolution)) + 1
     cum, mcp = sweep_from(cost, s, escape, [g])
     if not np.isfinite(cum[g]):
         return None
