@@ -5,7 +5,7 @@ floor within 6 m, nor a coffee table within 2.7 m, so the robots here carry it u
 (``lidar_inverted``: -52 to 7 degrees), as legged robots commonly do: the floor is seen from
 under a metre out. Only the humanoid's LiDAR, at 1.2 m, leaves a blind ring round the body
 (a 0.45 m coffee table is under every beam nearer than 0.59 m), which the base autonomy fills
-from the map (``Embodiment.lidar_blind_radius``).
+from its memory of earlier scans (``Embodiment.lidar_blind_radius``, ``BlindMemory``).
 
 The simulator's kinematics and the base autonomy's motion modules both read these, so a robot
 is described once. Speeds in m/s and rad/s, accelerations per second, lengths in metres.

@@ -252,7 +252,9 @@ def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
     """Apartment 732's first autonomy drive: the humanoid turns in place beside a 0.45 m
     coffee table, then walks off along it. Its LiDAR at 1.2 m sees nothing that low within
     0.59 m, so the table's edge left the scan as the robot closed in and the robot touched it
-    four times. The map's occupied cells under the beams now stay in the obstacle set."""
+    four times. The points seen before now stay in the obstacle set while under the beams, and
+    the table's corner, under them from the start, is assumed from where the first scan cut
+    its top (``BlindMemory``)."""
     humanoid = get_embodiment("humanoid")
     assert humanoid.lidar_blind_radius(0.45) > humanoid.radius + 0.2
     assert _humanoid_drive(732, (1.75, 3.25), (2.95, 4.25), limit=60.0) == ("reached", 0)

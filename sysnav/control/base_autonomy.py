@@ -20,6 +20,7 @@ from sysnav.control.motion import motion_module, speed_scale
 from sysnav.embodiments import Embodiment
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.perception.scan_filter import denoise_ranges
+from sysnav.perception.scan_memory import BlindMemory
 from sysnav.types import Command, Pose
 
 
@@ -62,7 +63,9 @@ class BaseAutonomy:
         self._backoff_until = -1.0
         self._bumps = 0
         self.local_plan = None
-        self._scan_points: np.ndarray | None = None
+        self._near: np.ndarray | None = None
+        self._far: np.ndarray | None = None
+        self.memory = BlindMemory(body, config.denoise_radius)
         self._failed_plans = 0
         self._anchor: tuple[float, np.ndarray] | None = None
         self._scan_turn = 0.0
@@ -91,22 +94,30 @@ class BaseAutonomy:
         self._scan_turn = 0.0
         self._facing = False
 
-    def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
-        """Obstacle points near the robot: the latest scans' points in the obstacle band
-        (range-denoised within ``denoise_radius``, where gaps are judged: the raw nearest
-        point lies 6 cm in front of a wall), map cells that hold a step this body cannot
-        climb, and occupied map cells in the LiDAR's blind ring that are too low for any
-        beam to reach from here.
+    def _sense(self, scan: np.ndarray | None, occ: OccupancyMap, pose: Pose) -> None:
+        """Split the latest scan's obstacle-band points into the near ones, range-denoised
+        (within ``denoise_radius``, where gaps are judged: the raw nearest point lies 6 cm in
+        front of a wall), and the far ones, and let the blind memory take in the near ones."""
+        if scan is None or not len(scan):
+            self._near = self._far = None
+            return
+        rel_z = scan[:, 2] - pose.z
+        band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
+        off = np.abs(scan[:, :2] - [pose.x, pose.y]).max(axis=1)
+        close = band & (off <= self.config.denoise_radius)
+        self._far = scan[band & (off > self.config.denoise_radius)
+                         & (off <= self.config.local_window), :2]
+        origin = np.array([pose.x, pose.y, pose.z + self.body.lidar_height])
+        self._near = denoise_ranges(scan[close], origin)
+        self.memory.update(self._near, pose)
 
-        The blind cells are the map's memory of what the scan can no longer see: the
-        humanoid walking up to a coffee table saw it from a metre away, then it passed under
-        its beams and was forgotten, and the robot touched it (autonomy apartment 732).
-        Cells whose observed top reaches the beams (walls, door jambs) are left to the scan,
-        which still sees them, so the map's coarser cells do not narrow the gaps. (A cell
-        centre, tried instead of the nearest point, let the humanoid brush the 732 coffee
-        table again; the nearest point reads the 706 coffee table 9 cm nearer than it is.)"""
+    def _obstacles(self, occ: OccupancyMap, pose: Pose) -> np.ndarray:
+        """Obstacle points near the robot: the latest scan's points in the obstacle band,
+        map cells that hold a step this body cannot climb, and the remembered points now
+        under every beam (``BlindMemory``: a humanoid closing in on a coffee table loses it
+        from the scan, autonomy apartment 732)."""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
-        if self._scan_points is not None and len(self._scan_points):
+        if self._near is not None:
             cells = occ.step[sl] > self.body.step_height
             # A wall's foot is a "step" too: its low returns, spread by range noise, fill
             # the cell in front of it, 5 cm nearer than its face. The scan's band points
@@ -114,32 +125,10 @@ class BaseAutonomy:
             tall = ndimage.binary_dilation(occ.top[sl] >= occ.config.band_low,
                                            structure=np.ones((3, 3), dtype=bool))
             r, c = np.nonzero(cells & ~tall)
-            pts = self._scan_points
-            rel_z = pts[:, 2] - pose.z
-            band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
-            off = np.abs(pts[:, :2] - [pose.x, pose.y]).max(axis=1)
-            close = band & (off <= self.config.denoise_radius)
-            far = band & (off > self.config.denoise_radius) & (off <= self.config.local_window)
-            origin = np.array([pose.x, pose.y, pose.z + self.body.lidar_height])
-            out = [denoise_ranges(pts[close], origin)[:, :2], pts[far, :2], sub.to_world(r, c)]
-            blind = self.body.lidar_blind_radius(occ.config.band_low)
-            if blind > self.body.radius:
-                out.append(self._blind_cells(occ, pose, blind))
-            return np.vstack(out)
+            return np.vstack([self._near[:, :2], self._far, sub.to_world(r, c),
+                              self.memory.blind_points()[:, :2]])
         r, c = np.nonzero(occ.blocked(self.body)[sl])
         return sub.to_world(r, c)
-
-    def _blind_cells(self, occ: OccupancyMap, pose: Pose, blind: float) -> np.ndarray:
-        sub, sl = occ.window((pose.x, pose.y), blind + occ.grid.resolution)
-        r, c = np.nonzero(occ.logodds[sl] >= occ.config.occupied_threshold)
-        xy = sub.to_world(r, c)
-        d = np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y)
-        beam = self.body.lidar_height - d * math.tan(self.body.lidar_down)
-        under = (d <= blind) & (occ.top[sl][r, c] < beam + occ.config.resolution)
-        # Each cell's nearest point to the robot, not its centre: the obstacle's edge may lie
-        # anywhere in the cell, and a centre half a cell too far let the body touch it.
-        half = sub.resolution / 2
-        return xy[under] + np.clip(np.array([pose.x, pose.y]) - xy[under], -half, half)
 
     def _replan(self, occ: OccupancyMap, pose: Pose, t: float) -> None:
         self._planned_at = t
@@ -204,7 +193,7 @@ class BaseAutonomy:
 
         ``scan`` (the latest registered LiDAR points) makes the local check as precise as the
         sensor; without it the map's occupied cells are used."""
-        self._scan_points = scan
+        self._sense(scan, occ, pose)
         if self.waypoint is None or self.status in ("idle", "reached", "stuck"):
             self._anchor = None
             return Command()
