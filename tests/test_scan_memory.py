@@ -45,7 +45,7 @@ def test_the_memory_keeps_a_table_under_the_beams_where_it_is():
     """Walking up to the table, its near edge passes under every beam (the humanoid sees
     nothing 0.45 m high nearer than 0.59 m); the memory still holds it, within 3 cm of the
     edge, and neither nearer (which closes gaps) nor farther (which lets the body touch it)."""
-    memory = BlindMemory(HUMANOID, radius=1.6)
+    memory = BlindMemory(HUMANOID)
     stop = TABLE_EDGE - 0.4
     walk(memory, hall(True), np.arange(1.5, stop + 1e-9, 0.1))
     blind = memory.blind_points()
@@ -57,7 +57,7 @@ def test_the_memory_keeps_a_table_under_the_beams_where_it_is():
 def test_a_point_the_beams_reach_again_and_miss_is_forgotten():
     """The table is taken away while the robot stands at it; backing off until the beams
     reach the spot again and then walking back, nothing is remembered there."""
-    memory = BlindMemory(HUMANOID, radius=1.6)
+    memory = BlindMemory(HUMANOID)
     stop = TABLE_EDGE - 0.4
     walk(memory, hall(True), np.arange(1.5, stop + 1e-9, 0.1))
     walk(memory, hall(False), np.concatenate([np.arange(stop, 1.99, -0.1),
@@ -70,7 +70,7 @@ def test_switched_on_beside_a_table_the_robot_assumes_it_goes_on_under_the_beams
     off; the memory carries that cut toward the robot, to within 3 cm of the table's edge,
     0.45 m off. The walls of a 1 m corridor, 0.5 m off, are
     vertical faces and cast no such shadow."""
-    memory = BlindMemory(HUMANOID, radius=1.6)
+    memory = BlindMemory(HUMANOID)
     stop = TABLE_EDGE - 0.45
     walk(memory, hall(True, width=1.0), [stop], y=0.5)
     blind = memory.blind_points()

@@ -65,7 +65,7 @@ class BaseAutonomy:
         self.local_plan = None
         self._near: np.ndarray | None = None
         self._far: np.ndarray | None = None
-        self.memory = BlindMemory(body, config.denoise_radius)
+        self.memory = BlindMemory(body)
         self._failed_plans = 0
         self._anchor: tuple[float, np.ndarray] | None = None
         self._scan_turn = 0.0

@@ -38,17 +38,19 @@ from sysnav.types import Pose
 
 
 class BlindMemory:
-    def __init__(self, body: Embodiment, radius: float, voxel: float = 0.02,
+    def __init__(self, body: Embodiment, travel: float = 0.3, voxel: float = 0.02,
                  jump: float = 1.0, cut: float = 0.04, face: float = 0.05,
                  face_rise: float = 0.08, depth: float = 0.15) -> None:
-        """``radius``: how far from the robot fresh points are taken in; ``jump``: a pose
-        moved further than this between updates (a reset, a relocalisation) clears the
-        memory, whose points were registered in a frame that no longer holds. A first-scan
-        point within ``cut`` of the lowest beam's reach at its height is a cut point unless
+        """``travel``: more than the robot moves between two scans; only fresh points that
+        would be under the beams after such a move are kept (the rest the next scan sees
+        again), which keeps the memory to a few hundred points. ``jump``: a pose moved
+        further than this between updates (a reset, a relocalisation) clears the memory,
+        whose points were registered in a frame that no longer holds. A first-scan point
+        within ``cut`` of the lowest beam's reach at its height is a cut point unless
         another point stands ``face_rise`` above it within ``face`` (a vertical face); its
         shadow runs ``depth`` toward the robot."""
         self.body = body
-        self.radius = radius
+        self.travel = travel
         self.voxel = voxel
         self.jump = jump
         self.cut = cut
@@ -110,15 +112,17 @@ class BlindMemory:
         fresh = self._last is None
         self._last = here
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        near = np.abs(pts[:, :2] - here).max(axis=1) <= self.radius
+        beam = self._beam(pts, pose)[1]
+        soon = pts[pts[:, 2] < beam + self.travel * math.tan(self.body.lidar_down)]
         if fresh:
-            self._blind = self.shadow(pts[near], pose)
+            self._blind = self.shadow(pts, pose)
         else:
             self._blind = self._points[self.hidden(self._points, pose)]
-        merged = np.vstack([pts[near], self._blind])
+        merged = np.vstack([soon, self._blind])
         if len(merged):
-            keys = np.floor(merged / self.voxel).astype(np.int64)
-            _, first = np.unique(keys, axis=0, return_index=True)
+            k = np.floor(merged / self.voxel).astype(np.int64) + (1 << 20)
+            key = (k[:, 0] << 42) | (k[:, 1] << 21) | k[:, 2]
+            _, first = np.unique(key, return_index=True)
             merged = merged[np.sort(first)]
         self._points = merged
 
