@@ -4,12 +4,12 @@ A LiDAR mounted high (the humanoid's, at 1.2 m) looks over anything low that com
 0.45 m coffee table is under every beam nearer than 0.59 m. A robot that closes in on one
 loses it from the scan just when it matters (autonomy apartment 732: four contacts). The
 occupancy map remembers it, but only in 5 cm cells: a cell's centre lets the body brush the
-table, the cell's nearest point reads it up to 7 cm nearer than it is and closes gaps the
-robot fits through (apartment 706: five waypoints missed).
+table, the cell's nearest point read it 9 cm nearer than it is and closed a gap the robot
+fits through (apartment 706: five waypoints missed).
 
 So the memory keeps the scan's own (range-denoised) points instead, as precise as the sensor:
-every step it adds the latest points near the robot and keeps, of what it held, only the
-points that now lie under the lowest beam (below ``lidar_z - d * tan(lidar_down)`` at
+every step it adds the latest points that the next move could take under the beams and
+keeps, of what it held, only the points that now lie under the lowest beam (below ``lidar_z - d * tan(lidar_down)`` at
 horizontal distance ``d``). A point the scan could see now is dropped, whether the scan hits
 it again (then the fresh return stands for it) or not (then it has moved away), so the
 memory holds no stale obstacles where the sensor can look. Points are thinned to one per
@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from scipy.spatial import cKDTree
 
 from sysnav.embodiments import Embodiment
@@ -76,8 +75,8 @@ class BlindMemory:
         return points[:, 2] < self._beam(points, pose)[1]
 
     def shadow(self, points: np.ndarray, pose: Pose) -> np.ndarray:
-        """The cut points of a first scan carried inward to the body's edge, one every
-        ``voxel`` along their bearing, at their height."""
+        """The cut points of a first scan carried up to ``depth`` inward (not into the body),
+        one every ``voxel`` along their bearing, at their height."""
         if not len(points):
             return np.zeros((0, 3))
         d, beam = self._beam(points, pose)
@@ -87,8 +86,8 @@ class BlindMemory:
             return np.zeros((0, 3))
         idx = np.flatnonzero(cut)
         k = min(32, len(points))
-        dist, nb = cKDTree(points[:, :2]).query(points[idx, :2], k=k,
-                                                distance_upper_bound=self.face)
+        _, nb = cKDTree(points[:, :2]).query(points[idx, :2], k=k,
+                                             distance_upper_bound=self.face)
         nb = nb.reshape(len(idx), -1)
         z_nb = np.where(nb < len(points), points[np.minimum(nb, len(points) - 1), 2], -np.inf)
         above = (z_nb > points[idx, 2, None] + self.face_rise).any(axis=1)
