@@ -26,8 +26,8 @@ def hall(table: bool, width: float = 2.4) -> World:
 
 
 def walk(memory: BlindMemory, world: World, xs: np.ndarray, y: float = 1.2) -> None:
-    """Feed the memory the band points of the scans taken along ``xs`` (what
-    ``BaseAutonomy`` hands it: denoised, within its radius)."""
+    """Feed the memory the scans taken along ``xs`` through ``BaseAutonomy._sense``, as in
+    a drive (band points within the denoising radius, range-denoised)."""
     sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=3)
     occ = OccupancyMap(MapConfig.for_body(sim.body))
     nav = BaseAutonomy(sim.body)
@@ -68,8 +68,8 @@ def test_a_point_the_beams_reach_again_and_miss_is_forgotten():
 def test_switched_on_beside_a_table_the_robot_assumes_it_goes_on_under_the_beams():
     """A first scan beside the table shows only where the lowest beam cuts its top, 0.6 m
     off; the memory carries that cut toward the robot, to within 3 cm of the table's edge,
-    0.45 m off. The walls of a 1 m corridor, 0.5 m off, are
-    vertical faces and cast no such shadow."""
+    0.45 m off. The walls of a 1 m corridor, 0.5 m off, are vertical faces and cast no such
+    shadow."""
     memory = BlindMemory(HUMANOID)
     stop = TABLE_EDGE - 0.45
     walk(memory, hall(True, width=1.0), [stop], y=0.5)

@@ -9,11 +9,12 @@ fits through (apartment 706: five waypoints missed).
 
 So the memory keeps the scan's own (range-denoised) points instead, as precise as the sensor:
 every step it adds the latest points that the next move could take under the beams and
-keeps, of what it held, only the points that now lie under the lowest beam (below ``lidar_z - d * tan(lidar_down)`` at
-horizontal distance ``d``). A point the scan could see now is dropped, whether the scan hits
-it again (then the fresh return stands for it) or not (then it has moved away), so the
-memory holds no stale obstacles where the sensor can look. Points are thinned to one per
-``voxel`` so that a robot standing still does not pile up copies.
+keeps, of what it held, only the points that now lie under the lowest beam (below
+``lidar_z - d * tan(lidar_down)`` at horizontal distance ``d``). A point the scan could see
+now is dropped, whether the scan hits it again (then the fresh return stands for it) or not
+(then it has moved away), so the memory holds no stale obstacles where the sensor can look.
+Points are thinned to one per ``voxel`` so that a robot standing still does not pile up
+copies.
 
 A robot switched on next to a coffee table never saw the part of it already under the beams
 (autonomy apartment 732: the near corner, 8 cm nearer than anything the first scan returned).
@@ -56,14 +57,12 @@ class BlindMemory:
         self.face = face
         self.face_rise = face_rise
         self.depth = depth
-        self._points = np.zeros((0, 3))
-        self._blind = np.zeros((0, 3))
-        self._last: np.ndarray | None = None
+        self.clear()
 
     def clear(self) -> None:
         self._points = np.zeros((0, 3))
         self._blind = np.zeros((0, 3))
-        self._last = None
+        self._last: np.ndarray | None = None
 
     def _beam(self, points: np.ndarray, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
         """Each point's horizontal distance from the robot and the lowest beam's height there."""
