@@ -154,6 +154,45 @@ def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_
             assert clearance >= body.radius + planner.cfg.squeeze_margin - 1e-9
 
 
+def test_off_centre_guide_is_moved_into_the_middle_of_a_tight_gap():
+    """The global path runs 4 cm off the middle of a 0.70 m gap (a path on 5 cm cells):
+    there it fails even the squeeze margin, and the robot turned at the gap's mouth. Moved
+    sideways into the middle it clears the robot by ``centre_margin`` and is taken at creep
+    speed; a 0.64 m gap is still refused, and with nothing near, the path is left as it was."""
+    body = get_embodiment("wheeled")
+    planner = LocalPlanner(body)
+    cfg = planner.cfg
+    xs = np.arange(0.8, 2.0, 0.01)
+    guide = np.column_stack([np.linspace(0.0, 3.0, 31), np.full(31, 0.04)])
+    for gap, through in ((0.70, True), (0.64, False)):
+        walls = np.vstack([np.column_stack([xs, np.full(len(xs), side * gap / 2)])
+                           for side in (-1, 1)])
+        plan = planner.plan(walls, np.zeros(2), 0.0, np.array([2.5, 0.04]), guide)
+        passed = plan is not None and plan.path[:, 0].max() > 2.0
+        assert passed == through, gap
+        if through:
+            assert plan.squeeze and plan.margin == cfg.centre_margin
+            clearance = np.min(np.linalg.norm(plan.path[:, None] - walls[None], axis=2))
+            assert clearance >= body.radius + cfg.centre_margin - 1e-9
+            inside = (plan.path[:, 0] > 1.0) & (plan.path[:, 0] < 1.8)
+            assert np.abs(plan.path[inside, 1]).max() < 0.015
+            off = np.linalg.norm(guide[:, None] - walls[None], axis=2).min()
+            assert off < body.radius + cfg.squeeze_margin
+    path = guide[1:26]
+    assert np.array_equal(planner.centred(path, None), path)
+    far = np.array([[0.0, 3.0]])
+    planner.plan(far, np.zeros(2), 0.0, np.array([2.5, 0.04]), guide)
+    assert np.allclose(planner.centred(path, planner.tree), path)
+
+
+def test_a_wheeled_robot_drives_through_a_bed_wardrobe_gap_with_6_cm_to_spare():
+    """Exploration apartment 3003: the only way to the far side of a bedroom is a 0.72 m gap
+    between the bed and the wardrobe. The robot turned at its mouth (the global path ran off
+    its middle), and half-way in, as the map closed the gap's sides in, drove back out for a
+    14 m way round at every second replan. Through it and back, with no contact."""
+    assert _humanoid_drive(3003, (7.2, 9.15), (3.9, 8.8), 60.0, "wheeled") == ("reached", 0)
+
+
 def _mapped_corridor():
     """A base autonomy with one scan of an 8 m corridor mapped, the robot at its west end."""
     sim = Simulator(corridor(8.0, 2.4), "wheeled", SimConfig(panorama=None))
@@ -229,10 +268,10 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
 
 
 def _humanoid_drive(seed: int, start: tuple[float, float], goal: tuple[float, float],
-                    limit: float) -> tuple[str, int]:
+                    limit: float, body: str = "humanoid") -> tuple[str, int]:
     """One autonomy drive in generated apartment ``seed``: (status, collisions)."""
     world = generate_world("apartment", seed)
-    sim = Simulator(WorldScene(world), "humanoid", SimConfig(panorama=None), seed=seed)
+    sim = Simulator(WorldScene(world), body, SimConfig(panorama=None), seed=seed)
     occ = OccupancyMap(MapConfig.for_body(sim.body), seed=seed)
     nav = BaseAutonomy(sim.body)
     sim.reset(Pose(start[0], start[1], 0.0, 0.0))
@@ -364,3 +403,27 @@ def test_the_global_planner_takes_the_widest_of_tight_gaps():
     assert path is not None and abs(crossing(path) - 5.02) < 0.2
     path = plan_path(grid, wall([narrow]), free, start, goal, radius, cfg)
     assert path is not None and abs(crossing(path) - 3.02) < 0.2
+
+
+def test_the_global_planner_takes_a_tight_gap_over_a_long_way_round():
+    """A wall across the map with a gap on the straight line that fails the normal margin
+    and a roomy door 1.8 m or 3.8 m aside: the way round by the near door is taken, the one
+    by the far door (more than ``detour`` times the tight route's cost) is not."""
+    from sysnav.control.global_planner import PlannerConfig, cost_grid, plan_path
+    from sysnav.grid import GridSpec
+
+    grid = GridSpec(0.0, 0.0, 0.04, 150, 250)
+    radius, cfg = 0.3, PlannerConfig()
+    start, goal = np.array([3.0, 2.0]), np.array([3.0, 4.0])
+    free = np.ones(grid.shape, dtype=bool)
+    for door, crossing_x in ((slice(110, 132), 4.84), (slice(160, 182), 3.0)):
+        blocked = np.zeros(grid.shape, dtype=bool)
+        blocked[75, :] = True
+        blocked[75, 69:85] = False
+        blocked[75, door] = False
+        _, clearance = cost_grid(blocked, free, grid.resolution, radius)
+        assert radius < clearance[75, 69:85].max() < radius + cfg.margin
+        path = plan_path(grid, blocked, free, start, goal, radius, cfg)
+        assert path is not None
+        x = float(path[np.argmin(np.abs(path[:, 1] - 3.02)), 0])
+        assert abs(x - crossing_x) < 0.3, (door, x)

@@ -242,7 +242,8 @@ class BaseAutonomy:
         final = float(np.linalg.norm(self.waypoint - here)) < 1.0
         scale = speed_scale(plan.clearance, self.body)
         if plan.squeeze:
-            target = self.local.safe_target(plan.path, self.config.creep_lookahead, True)
+            target = self.local.safe_target(plan.path, self.config.creep_lookahead, True,
+                                            plan.margin)
             scale = min(scale, self.config.creep_speed / self.body.max_vx)
             cmd = self.motion.command(target, scale, final, align=0.15)
         else:

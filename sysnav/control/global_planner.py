@@ -28,6 +28,7 @@ class PlannerConfig:
     margin: float = 0.05
     tight_margin: float = -0.08
     tight_weight: float = 40.0
+    detour: float = 1.5
     window_margin: float = 8.0
 
     def limit(self, tight: bool) -> float:
@@ -68,16 +69,34 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
     radius): a doorway that one stray occupied cell narrows by a few centimetres is then
     still a route, and the local planner, which checks the real footprint against the live
     scan, decides whether the robot fits (its squeeze tier creeps through such gaps).
+
+    The tight route is also taken when the roomy one costs ``detour`` times as much (checked
+    only when the roomy path is that much longer than the straight line): a robot half-way
+    into a gap with 6 cm to spare a side sees the gap's sides close in on the map, the roomy
+    route turns into a 14 m walk round the flat, and the robot drove back out at every
+    second replan (exploration apartment 3003). Tight cells cost extra (``tight_weight``),
+    so a tight route wins only where the way round is much longer.
     """
-    path = _plan(grid, blocked, known_free, start, goal, radius, cfg)
-    if path is None and cfg.tight_margin < cfg.margin:
-        path = _plan(grid, blocked, known_free, start, goal, radius, cfg, tight=True)
-    return path
+    roomy = _plan(grid, blocked, known_free, start, goal, radius, cfg)
+    if cfg.tight_margin >= cfg.margin:
+        return None if roomy is None else roomy[0]
+    if roomy is not None and _length(roomy[0]) <= cfg.detour * float(np.linalg.norm(
+            np.asarray(goal) - np.asarray(start))):
+        return roomy[0]
+    tight = _plan(grid, blocked, known_free, start, goal, radius, cfg, tight=True)
+    if roomy is None or (tight is not None and cfg.detour * tight[1] < roomy[1]):
+        return None if tight is None else tight[0]
+    return roomy[0]
+
+
+def _length(path: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
 
 
 def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np.ndarray,
           goal: np.ndarray, radius: float, cfg: PlannerConfig, tight: bool = False
-          ) -> np.ndarray | None:
+          ) -> tuple[np.ndarray, float] | None:
+    """The route's waypoints and its cost, or None."""
     pts = np.vstack([start, goal])
     lo = pts.min(0) - cfg.window_margin
     hi = pts.max(0) + cfg.window_margin
@@ -104,7 +123,7 @@ def _plan(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start: np
     cells = np.asarray(mcp.traceback(g))
     xy = grid.to_world(cells[:, 0] + r0, cells[:, 1] + c0)
     xy[0] = start
-    return xy
+    return xy, float(cum[g])
 
 
 def sweep_from(cost: np.ndarray, start: tuple[int, int], escape: int,

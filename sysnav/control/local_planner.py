@@ -30,6 +30,9 @@ class LocalPlannerConfig:
     cell: float = 0.05
     margin: float = 0.06
     squeeze_margin: float = 0.04
+    centre_margin: float = 0.025
+    centre_shift: float = 0.08
+    centre_step: float = 0.02
     forward_cone: float = math.radians(75)
 
 
@@ -40,6 +43,7 @@ class LocalPlan:
     clearance: float
     index: int
     squeeze: bool = False
+    margin: float | None = None
 
 
 @dataclass(frozen=True)
@@ -135,8 +139,12 @@ class LocalPlanner:
         ``guide`` is the global path ahead (world frame); when its first stretch is free it is
         taken as it is (it threads doorways through their middle better than any primitive),
         else, if it clears the robot by the smaller ``squeeze_margin`` (a tight doorway, a gap
-        between furniture), it is taken at creep speed (``squeeze``); otherwise the best
-        primitive is.
+        between furniture), it is taken at creep speed (``squeeze``); else the guide moved
+        sideways into the middle of the space (``centred``) is, at creep speed, if it clears
+        the robot by ``centre_margin``; otherwise the best primitive is. A path in the middle
+        of a gap is as far from both sides as the gap allows, so its margin has only the
+        scan's noise to cover, not the path's offset; the plan carries the margin it was
+        checked with for ``safe_target``.
         """
         c, s = math.cos(-yaw), math.sin(-yaw)
         rot = np.array([[c, -s], [s, c]])
@@ -166,6 +174,12 @@ class LocalPlanner:
                     if free >= min(len(gp), need):
                         return LocalPlan(gp[:free], free * self.cfg.step,
                                          self._clearance(gp[:free], tree), -1, squeeze=True)
+                    mid = self.centred(gp, tree)
+                    free = self.path_free_length(mid, tree, self.cfg.centre_margin)
+                    if free >= min(len(mid), need):
+                        return LocalPlan(mid[:free], free * self.cfg.step,
+                                         self._clearance(mid[:free], tree), -1, squeeze=True,
+                                         margin=self.cfg.centre_margin)
         free = self.free_lengths_local(near)
         ok = free >= need
         if not ok.any():
@@ -180,11 +194,50 @@ class LocalPlanner:
         path = self.paths[i, :max(stop, 1)]
         return LocalPlan(path, free[i] * self.cfg.step, self._clearance(path, tree), i)
 
-    def safe_target(self, path: np.ndarray, lookahead: float, squeeze: bool) -> np.ndarray:
+    def centred(self, path: np.ndarray, tree: cKDTree | None) -> np.ndarray:
+        """``path`` (robot frame) moved sideways, point by point, by up to ``centre_shift``
+        toward the middle of the space around it, the shift changing by at most
+        ``centre_step`` from one point to the next (a dynamic programme over the shifts).
+
+        The global path runs through the centres of 5 cm cells on a map whose walls read a
+        few centimetres thick, so in a gap with 5 cm to spare a side it can pass 2.5 cm off
+        the middle and fail the squeeze margin, and the robot turned at the mouth of a
+        0.72 m bed-wardrobe gap until it was declared stuck (exploration apartment 3003).
+        Each shifted point scores its clearance up to the normal margin, so where there is
+        room the path stays where it was."""
+        if tree is None or len(path) < 2:
+            return path
+        cfg = self.cfg
+        k = int(round(cfg.centre_shift / cfg.centre_step))
+        shifts = np.arange(-k, k + 1) * cfg.centre_step
+        tangent = np.gradient(path, axis=0)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+        normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+        cand = path[:, None, :] + shifts[None, :, None] * normal[:, None, :]
+        d = tree.query(cand.reshape(-1, 2))[0].reshape(len(path), len(shifts))
+        gain = np.minimum(d, self.body.radius + cfg.margin) - 1e-3 * np.abs(shifts)[None]
+        total = gain[0].copy()
+        back = np.zeros((len(path), len(shifts)), dtype=int)
+        idx = np.arange(len(shifts))
+        for i in range(1, len(path)):
+            prev = np.stack([np.roll(total, 1), total, np.roll(total, -1)])
+            prev[0, 0] = prev[2, -1] = -np.inf
+            best = np.argmax(prev, axis=0)
+            back[i] = idx + best - 1
+            total = prev[best, idx] + gain[i]
+        pick = np.zeros(len(path), dtype=int)
+        pick[-1] = int(np.argmax(total))
+        for i in range(len(path) - 1, 0, -1):
+            pick[i - 1] = back[i, pick[i]]
+        return cand[np.arange(len(path)), pick]
+
+    def safe_target(self, path: np.ndarray, lookahead: float, squeeze: bool,
+                    margin: float | None = None) -> np.ndarray:
         """The follower's target on a robot-frame ``path`` from the last ``plan``: the
         lookahead point, brought nearer while the straight line to it (which the follower
         drives, cutting the path's bends) would pass closer to an obstacle than the margin
-        allows, or, for a robot already inside the margin, closer than it is now.
+        allows (``margin`` when given, else the squeeze or normal one), or, for a robot
+        already inside the margin, closer than it is now.
 
         Without this the chord to a lookahead point past a door jamb clipped the jamb's end
         although every point of the path itself kept its margin (hard episodes 2015, 2022)."""
@@ -194,7 +247,9 @@ class LocalPlanner:
         k = int(np.argmax(d >= lookahead)) if (d >= lookahead).any() else len(path) - 1
         if self.tree is None:
             return path[k]
-        reach = self.body.radius + (self.cfg.squeeze_margin if squeeze else self.cfg.margin)
+        if margin is None:
+            margin = self.cfg.squeeze_margin if squeeze else self.cfg.margin
+        reach = self.body.radius + margin
         need = min(reach, float(self.tree.query(np.zeros(2))[0])) - 1e-3
         cands = np.arange(k, -1, -1)
         f = np.linspace(0.0, 1.0, 12)[1:]
