@@ -408,7 +408,8 @@ def test_the_global_planner_takes_the_widest_of_tight_gaps():
 def test_the_global_planner_takes_a_tight_gap_over_a_long_way_round():
     """A wall across the map with a gap on the straight line that fails the normal margin
     and a roomy door 1.8 m or 3.8 m aside: the way round by the near door is taken, the one
-    by the far door (more than ``detour`` times the tight route's cost) is not."""
+    by the far door (more than ``detour`` times the tight route's cost) is not. Through a
+    gap that the map shows narrower than the robot, the far door is still the way."""
     from sysnav.control.global_planner import PlannerConfig, cost_grid, plan_path
     from sysnav.grid import GridSpec
 
@@ -416,14 +417,19 @@ def test_the_global_planner_takes_a_tight_gap_over_a_long_way_round():
     radius, cfg = 0.3, PlannerConfig()
     start, goal = np.array([3.0, 2.0]), np.array([3.0, 4.0])
     free = np.ones(grid.shape, dtype=bool)
-    for door, crossing_x in ((slice(110, 132), 4.84), (slice(160, 182), 3.0)):
+    near, far, fits, narrow = slice(110, 132), slice(160, 182), slice(69, 85), slice(70, 82)
+    for gap, door, crossing_x in ((fits, near, 4.84), (fits, far, 3.0), (narrow, far, 6.84)):
         blocked = np.zeros(grid.shape, dtype=bool)
         blocked[75, :] = True
-        blocked[75, 69:85] = False
+        blocked[75, gap] = False
         blocked[75, door] = False
         _, clearance = cost_grid(blocked, free, grid.resolution, radius)
-        assert radius < clearance[75, 69:85].max() < radius + cfg.margin
+        width = clearance[75, gap].max()
+        if gap == fits:
+            assert radius < width < radius + cfg.margin
+        else:
+            assert radius + cfg.tight_margin < width < radius
         path = plan_path(grid, blocked, free, start, goal, radius, cfg)
         assert path is not None
         x = float(path[np.argmin(np.abs(path[:, 1] - 3.02)), 0])
-        assert abs(x - crossing_x) < 0.3, (door, x)
+        assert abs(x - crossing_x) < 0.3, (gap, door, x)

@@ -75,7 +75,8 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
     into a gap with 6 cm to spare a side sees the gap's sides close in on the map, the roomy
     route turns into a 14 m walk round the flat, and the robot drove back out at every
     second replan (exploration apartment 3003). Tight cells cost extra (``tight_weight``),
-    so a tight route wins only where the way round is much longer.
+    the more the narrower, so a tight route wins only where the way round is much longer,
+    and a gap that the map shows narrower than the robot hardly ever.
     """
     roomy = _plan(grid, blocked, known_free, start, goal, radius, cfg)
     if cfg.tight_margin >= cfg.margin:
@@ -84,9 +85,9 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
             np.asarray(goal) - np.asarray(start))):
         return roomy[0]
     tight = _plan(grid, blocked, known_free, start, goal, radius, cfg, tight=True)
-    if roomy is None or (tight is not None and cfg.detour * tight[1] < roomy[1]):
-        return None if tight is None else tight[0]
-    return roomy[0]
+    if tight is None:
+        return None if roomy is None else roomy[0]
+    return tight[0] if roomy is None or cfg.detour * tight[1] < roomy[1] else roomy[0]
 
 
 def _length(path: np.ndarray) -> float:
