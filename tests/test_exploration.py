@@ -148,3 +148,20 @@ def test_a_reached_viewpoint_credited_with_its_view_is_not_offered_again():
     credit the explorer keeps offering the spot the robot stands on."""
     assert _tour(rays=90, short=0.25, credit=True, limit=60)[0] is not None
     assert _tour(rays=90, short=0.25, credit=False, limit=60)[0] is None
+
+
+def test_a_room_whose_way_in_runs_far_round_is_not_taken_for_covered():
+    """The robot stands in a long room beside the unseen room it is sent to, a wall between
+    them; the only way round runs through a corridor 4 m beyond both. The sweep's window
+    around the room and the robot does not reach the corridor, and an explorer that stopped
+    there found no reachable viewpoint and called the room covered (the demo's office). It
+    now plans the room from a wider sweep."""
+    grid = GridSpec.covering(0.0, 0.0, 12.0, 9.0, 0.05, margin=0.5)
+    target = _cells(grid, 0.2, 2.9, 0.2, 2.9)
+    free = target | _cells(grid, 3.3, 11.0, 0.2, 2.9) | _cells(grid, 0.2, 11.0, 7.2, 8.5) | \
+        _cells(grid, 0.5, 2.5, 2.9, 7.2) | _cells(grid, 9.5, 11.0, 2.9, 7.2)
+    plan = InRoomExplorer(RADIUS, rng=np.random.default_rng(4)).plan(
+        grid, free, ~free, target, np.zeros(grid.shape, dtype=bool), np.array([4.5, 1.5]))
+    assert len(plan.waypoints)
+    assert (plan.waypoints[:, 0] < 3.0).all() and (plan.waypoints[:, 1] < 3.0).all()
+    assert plan.cost > 18.0, "the tour's cost is the way round, not the 3 m through the wall"

@@ -11,7 +11,10 @@ a past pose already saw from within ``d_cover`` count as covered.
 Distances are geodesic on the robot's map (one Dijkstra sweep from the robot over the
 inflated cost grid, in a window around the room): a straight-line tour picks a viewpoint just
 behind a wall first and sends the robot round the building for it, then changes its mind at
-the next replan. Between two candidates the tour uses the larger of their straight-line
+the next replan. When no candidate is reachable inside the window, the sweep is run again
+in a much wider one before the room counts as covered: a robot in the demo's bedroom was
+3 m from the office, but the way there ran round a sofa 4 m outside the window, and the
+office was declared covered with half its floor unseen and the bookshelf in it. Between two candidates the tour uses the larger of their straight-line
 distance and the difference of their path costs from the robot, a lower bound that the one
 sweep gives for free. The sweep crosses known-free space only (small holes closed): a
 candidate reachable only through unknown space is usually reachable only in the planner's
@@ -52,6 +55,7 @@ class ExplorerConfig:
     clearance: float = 0.15
     resolution: float = 0.1
     window_margin: float = 3.0
+    wide_margin: float = 12.0
     stick: float = 1.0
     close_holes: int = 2
     reject_radius: float = 0.6
@@ -189,6 +193,9 @@ class InRoomExplorer:
         lattice[::step, ::step] = True
         geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin,
                             cfg.close_holes)
+        if not (ok & lattice & np.isfinite(geo)).any() and (ok & lattice).any():
+            geo = geodesic_from(grid, free, occupied, robot, self.radius, grown,
+                                cfg.wide_margin, cfg.close_holes)
         cr, cc = np.nonzero(ok & lattice & np.isfinite(geo))
         cand = grid.to_world(cr, cc)
         cgeo = geo[cr, cc]
