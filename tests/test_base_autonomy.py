@@ -180,8 +180,9 @@ def test_off_centre_guide_is_moved_into_the_middle_of_a_tight_gap():
             assert off < body.radius + cfg.squeeze_margin
     path = guide[1:26]
     assert np.array_equal(planner.centred(path, None), path)
-    far = np.array([[0.0, 3.0]])
-    planner.plan(far, np.zeros(2), 0.0, np.array([2.5, 0.04]), guide)
+    aside = np.array([[0.5, 1.5]])
+    planner.plan(aside, np.zeros(2), 0.0, np.array([2.5, 0.04]), guide)
+    assert planner.tree is not None
     assert np.allclose(planner.centred(path, planner.tree), path)
 
 
@@ -190,7 +191,7 @@ def test_a_wheeled_robot_drives_through_a_bed_wardrobe_gap_with_6_cm_to_spare():
     between the bed and the wardrobe. The robot turned at its mouth (the global path ran off
     its middle), and half-way in, as the map closed the gap's sides in, drove back out for a
     14 m way round at every second replan. Through it and back, with no contact."""
-    assert _humanoid_drive(3003, (7.2, 9.15), (3.9, 8.8), 60.0, "wheeled") == ("reached", 0)
+    assert _apartment_drive(3003, (7.2, 9.15), (3.9, 8.8), 60.0, "wheeled") == ("reached", 0)
 
 
 def _mapped_corridor():
@@ -267,7 +268,7 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
     assert np.linalg.norm(target) >= 0.5
 
 
-def _humanoid_drive(seed: int, start: tuple[float, float], goal: tuple[float, float],
+def _apartment_drive(seed: int, start: tuple[float, float], goal: tuple[float, float],
                     limit: float, body: str = "humanoid") -> tuple[str, int]:
     """One autonomy drive in generated apartment ``seed``: (status, collisions)."""
     world = generate_world("apartment", seed)
@@ -284,7 +285,7 @@ def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_plac
     carrot 1.8 m along it lies more than 90 degrees the other way. Turning to the carrot
     while the follower turned to the path kept the humanoid swinging in place until it was
     declared stuck at 15 s."""
-    assert _humanoid_drive(702, (4.45, 2.35), (2.15, 0.75), limit=90.0) == ("reached", 0)
+    assert _apartment_drive(702, (4.45, 2.35), (2.15, 0.75), limit=90.0) == ("reached", 0)
 
 
 def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
@@ -296,7 +297,7 @@ def test_a_humanoid_remembers_a_coffee_table_that_passed_under_its_beams():
     its top (``BlindMemory``)."""
     humanoid = get_embodiment("humanoid")
     assert humanoid.lidar_blind_radius(0.45) > humanoid.radius + 0.2
-    assert _humanoid_drive(732, (1.75, 3.25), (2.95, 4.25), limit=60.0) == ("reached", 0)
+    assert _apartment_drive(732, (1.75, 3.25), (2.95, 4.25), limit=60.0) == ("reached", 0)
 
 
 def test_near_obstacles_every_body_keeps_a_walking_pace():

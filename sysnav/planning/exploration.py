@@ -8,26 +8,26 @@ until the best gain falls below ``delta``; a TSP (LKH-3 through ``elkai``) order
 from the robot's position; this repeats K times and the cheapest tour wins. Surface points that
 a past pose already saw from within ``d_cover`` count as covered.
 
-Distances are geodesic on the robot's map (one Dijkstra sweep from the robot over the
-inflated cost grid, in a window around the room): a straight-line tour picks a viewpoint just
-behind a wall first and sends the robot round the building for it, then changes its mind at
-the next replan. When no candidate is reachable inside the window, the sweep is run again
-in a much wider one before the room counts as covered: a robot in the demo's bedroom was
-3 m from the office, but the way there ran round a sofa 4 m outside the window, and the
-office was declared covered with half its floor unseen and the bookshelf in it. Between two candidates the tour uses the larger of their straight-line
-distance and the difference of their path costs from the robot, a lower bound that the one
-sweep gives for free. The sweep crosses known-free space only (small holes closed): a
-candidate reachable only through unknown space is usually reachable only in the planner's
-optimism, round the outside of the building, and is dropped; unknown space is the frontier
-fallback's business. Viewpoints the base autonomy failed to reach are not offered again
-(``reject``), and the previous plan's first viewpoint wins near-ties (``stick``) so the robot
-does not dither between two equally good tours. Each waypoint comes with the surface points
-it is expected to see (``views``): once the robot has reached it, the caller counts them as
-covered, as TARE does with visited viewpoints. The panorama's own coverage model (rays
-marched on the map) and this line-of-sight test disagree on a few grazing cells along walls,
-and without the credit a viewpoint the robot already stands on keeps coming back. The local
-horizon bounds the candidates while the robot is near the room; a room it has to travel to is
-planned over all of them, so it is not declared covered from afar.
+Distances are geodesic on the robot's map (one Dijkstra sweep from the robot over the inflated
+cost grid, in a window around the room): a straight-line tour picks a viewpoint just behind a
+wall first and sends the robot round the building for it, then changes its mind at the next
+replan. When no candidate is reachable inside the window, the sweep is run again in a much
+wider one before the room counts as covered: a robot in the demo's bedroom was 3 m from the
+office, but the way there ran round a sofa 4 m outside the window, and the office was declared
+covered with half its floor unseen and the bookshelf in it. Between two candidates the tour
+uses the larger of their straight-line distance and the difference of their path costs from the
+robot, a lower bound that the one sweep gives for free. The sweep crosses known-free space only
+(small holes closed): a candidate reachable only through unknown space is usually reachable
+only in the planner's optimism, round the outside of the building, and is dropped; unknown
+space is the frontier fallback's business. Viewpoints the base autonomy failed to reach are not
+offered again (``reject``), and the previous plan's first viewpoint wins near-ties (``stick``)
+so the robot does not dither between two equally good tours. Each waypoint comes with the
+surface points it is expected to see (``views``): once the robot has reached it, the caller
+counts them as covered, as TARE does with visited viewpoints. The panorama's own coverage model
+(rays marched on the map) and this line-of-sight test disagree on a few grazing cells along
+walls, and without the credit a viewpoint the robot already stands on keeps coming back. The
+local horizon bounds the candidates while the robot is near the room; a room it has to travel
+to is planned over all of them, so it is not declared covered from afar.
 """
 
 from __future__ import annotations
@@ -191,12 +191,13 @@ class InRoomExplorer:
         step = max(1, int(round(cfg.candidate_spacing / grid.resolution)))
         lattice = np.zeros_like(ok)
         lattice[::step, ::step] = True
+        spots = ok & lattice
         geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin,
                             cfg.close_holes)
-        if not (ok & lattice & np.isfinite(geo)).any() and (ok & lattice).any():
+        if spots.any() and not (spots & np.isfinite(geo)).any():
             geo = geodesic_from(grid, free, occupied, robot, self.radius, grown,
                                 cfg.wide_margin, cfg.close_holes)
-        cr, cc = np.nonzero(ok & lattice & np.isfinite(geo))
+        cr, cc = np.nonzero(spots & np.isfinite(geo))
         cand = grid.to_world(cr, cc)
         cgeo = geo[cr, cc]
         near = np.linalg.norm(cand - robot, axis=1) <= cfg.horizon
