@@ -119,7 +119,6 @@ class OccupancyMap:
         band = (rel_z >= c.band_low) & (rel_z <= c.band_high)
         floor = np.abs(rel_z) <= c.floor_tolerance
         low = (rel_z > c.floor_tolerance) & (rel_z < c.band_low)
-        free = np.zeros(g.shape, dtype=bool)
         k = min(c.carve_rays, len(pts))
         pick = self.rng.choice(len(pts), size=k, replace=False) if k < len(pts) else \
             np.arange(len(pts))
@@ -133,9 +132,8 @@ class OccupancyMap:
         sx = origin[0] + vec[:, 0:1] * frac
         sy = origin[1] + vec[:, 1:2] * frac
         r, cc = g.to_index(np.stack([sx[ok], sy[ok]], axis=-1))
-        free[r, cc] = True
         fr, fc = g.to_index(pts[floor, :2])
-        free[fr, fc] = True
+        rr = cc2 = np.zeros(0, dtype=np.int64)
         if footprint_radius > 0:
             n = int(np.ceil(footprint_radius / g.resolution))
             r0, c0 = g.to_index(origin[:2])
@@ -143,13 +141,26 @@ class OccupancyMap:
             disc = (dr ** 2 + dc ** 2) * g.resolution ** 2 <= footprint_radius ** 2
             rr, cc2 = r0 + dr[disc], c0 + dc[disc]
             inside = g.contains(rr, cc2)
-            free[rr[inside], cc2[inside]] = True
+            rr, cc2 = rr[inside], cc2[inside]
         hr, hc = g.to_index(pts[band, :2])
-        hit = np.zeros(g.shape, dtype=bool)
-        hit[hr, hc] = True
-        self.logodds[free & ~hit] -= c.miss
-        self.logodds[hit] += c.hit
-        np.clip(self.logodds, -c.clamp, c.clamp, out=self.logodds)
+        # Only the window the scan touches is read and written: a building's map is millions
+        # of cells, one scan's reach a few hundred thousand.
+        rows = np.concatenate([r, fr, rr, hr])
+        cols = np.concatenate([cc, fc, cc2, hc])
+        if len(rows):
+            wr, wc = int(rows.min()), int(cols.min())
+            win = (slice(wr, int(rows.max()) + 1), slice(wc, int(cols.max()) + 1))
+            shape = (win[0].stop - wr, win[1].stop - wc)
+            free = np.zeros(shape, dtype=bool)
+            free[r - wr, cc - wc] = True
+            free[fr - wr, fc - wc] = True
+            free[rr - wr, cc2 - wc] = True
+            hit = np.zeros(shape, dtype=bool)
+            hit[hr - wr, hc - wc] = True
+            lo = self.logodds[win]
+            lo[free & ~hit] -= c.miss
+            lo[hit] += c.hit
+            np.clip(lo, -c.clamp, c.clamp, out=lo)
         if floor.any():
             z = pts[floor, 2]
             cur = self.ground[fr, fc]
