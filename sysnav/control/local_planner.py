@@ -81,24 +81,22 @@ def _primitives(holonomic: bool, radius: float, cfg: LocalPlannerConfig) -> _Pri
     half = cfg.length + radius + cfg.margin + cfg.cell
     side = int(math.ceil(2 * half / cfg.cell))
     reach = radius + cfg.margin
-    rows, cols, data = [], [], []
     r = int(math.ceil(reach / cfg.cell))
-    off = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
-    for p, path in enumerate(all_paths):
-        first: dict[int, int] = {}
-        ci = np.floor((path + half) / cfg.cell).astype(int)
-        for k, (a, b) in enumerate(ci):
-            cand = off + (a, b)
-            centres = (cand + 0.5) * cfg.cell - half
-            near = np.linalg.norm(centres - path[k], axis=1) <= reach
-            for ca, cb in cand[near]:
-                if 0 <= ca < side and 0 <= cb < side:
-                    first.setdefault(int(cb) * side + int(ca), k)
-        for cell, k in first.items():
-            rows.append(p)
-            cols.append(cell)
-            data.append(n - k)
-    table = sparse.csr_matrix((np.asarray(data, dtype=np.float32), (rows, cols)),
+    off = np.stack(np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij"),
+                   axis=-1).reshape(-1, 2)
+    ci = np.floor((all_paths + half) / cfg.cell).astype(int)
+    cand = ci[:, :, None, :] + off[None, None]
+    centres = (cand + 0.5) * cfg.cell - half
+    keep = (np.linalg.norm(centres - all_paths[:, :, None, :], axis=-1) <= reach) & \
+        ((cand >= 0) & (cand < side)).all(axis=-1)
+    path_idx, point_idx, _ = np.nonzero(keep)
+    hit = cand[keep]
+    key = path_idx * (side * side) + hit[:, 1] * side + hit[:, 0]
+    # np.nonzero runs path by path and point by point, so a cell's first occurrence is the
+    # nearest point along its path that sweeps it.
+    keys, first = np.unique(key, return_index=True)
+    table = sparse.csr_matrix(((n - point_idx[first]).astype(np.float32),
+                               (keys // (side * side), keys % (side * side))),
                               shape=(len(all_paths), side * side))
     curvature = np.asarray(curv)
     for arr in (all_paths, curvature, s):
