@@ -1,0 +1,78 @@
+"""The room policy: which rooms are put to the reasoner, how often, and what a verdict does."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig
+from sysnav.reasoning.protocol import EarlyStop, RoomChoice, RoomInfo
+from sysnav.scene.graph import RoomNode, SceneGraph
+from sysnav.types import Goal
+
+GOAL = Goal("toilet", [], "toilet")
+
+
+class ScriptedReasoner:
+    """Answers every early stop with ``switch`` and every room query with ``pick``; keeps
+    what it was asked."""
+
+    def __init__(self, switch: bool, pick: str = "") -> None:
+        self.switch, self.pick = switch, pick
+        self.asked: list[tuple[str, str]] = []
+        self.queried: list[list[str]] = []
+
+    def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
+        self.asked.append((current.id, new.id))
+        return EarlyStop(self.switch, "scripted")
+
+    def room_query(self, candidates: list[RoomInfo], goal: Goal, trajectory=None) -> RoomChoice:
+        self.queried.append([r.id for r in candidates])
+        return RoomChoice(self.pick, "scripted", {})
+
+
+def _graph() -> SceneGraph:
+    g = SceneGraph()
+    for rid, state in (("a", "exploring"), ("b", "unvisited"), ("c", "unvisited"),
+                       ("d", "covered")):
+        g.rooms[rid] = RoomNode(rid, np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
+                                state=state, centroid=(float(ord(rid) - 97), 0.0))
+    return g
+
+
+def test_each_new_room_is_put_to_the_reasoner_at_most_max_early_stop_times():
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=2))
+    policy.current = "a"
+    for _ in range(3):
+        assert not policy.on_new_rooms(g, ["b", "d", "a", "zz"], np.zeros(2))
+    # Never the room the robot is in, a covered room or a room the graph no longer holds.
+    assert reasoner.asked == [("a", "b"), ("a", "b")]
+
+
+def test_a_switch_makes_the_new_room_current_and_no_early_stop_mode_asks_nothing():
+    g = _graph()
+    policy = RoomPolicy(ScriptedReasoner(switch=True), GOAL)
+    policy.current = "a"
+    assert policy.on_new_rooms(g, ["c", "b"], np.zeros(2))
+    assert policy.current == "c"
+    off = RoomPolicy(ScriptedReasoner(switch=True), GOAL, RoomPolicyConfig(early_stop=False))
+    off.current = "a"
+    assert not off.on_new_rooms(g, ["b"], np.zeros(2)) and off.current == "a"
+    assert off.reasoner.asked == []
+
+
+def test_the_room_query_offers_only_uncovered_rooms_and_asks_nothing_when_one_is_left():
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False, pick="c")
+    policy = RoomPolicy(reasoner, GOAL)
+    assert policy.choose_next(g, np.zeros(2)) == "c"
+    assert reasoner.queried == [["a", "b", "c"]]
+    # An answer naming no room of the graph falls back to the first candidate.
+    reasoner.pick = "nowhere"
+    assert policy.choose_next(g, np.zeros(2)) == "a"
+    for rid in ("a", "b"):
+        g.rooms[rid].state = "covered"
+    assert policy.choose_next(g, np.zeros(2)) == "c" and len(reasoner.queried) == 2
+    g.rooms["c"].state = "covered"
+    assert policy.choose_next(g, np.zeros(2)) is None
