@@ -121,6 +121,42 @@ def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
     assert stable(fresh) == stable(after), "one worker and two, killed and resumed, agree"
 
 
+def test_sigterm_midway_stops_the_workers_and_still_writes_the_summary(tmp_path):
+    eps = short_episodes(tmp_path, 6, limit=10.0)
+    out = tmp_path / "out"
+    env = dict(os.environ, HF_HUB_OFFLINE="1")
+    proc = subprocess.Popen([sys.executable, "-m", "sysnav.cli.main", "eval", "--episodes",
+                             str(eps), "--workers", "2", "--out", str(out), "--quiet"],
+                            env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    results = out / "results.jsonl"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if results.exists() and len(results.read_text().splitlines()) >= 1:
+            break
+        time.sleep(0.1)
+    # To the parent alone, as a scheduler or `kill` sends it.
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err[-2000:]
+    assert "--resume" in err and "Traceback" not in err
+    done = lines(results)
+    assert 1 <= len(done) < 6, "the signal must land midway"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["episodes"] == len(done)
+    # No worker outlives the run: the whole process group is gone.
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.2)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError("a worker was still running after the eval exited")
+
+
 def test_results_log_cuts_a_partial_last_line(tmp_path):
     path = tmp_path / "results.jsonl"
     path.write_text('{"id": "a", "success": true}\n{"id": "b", "succ')

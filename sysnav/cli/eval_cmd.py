@@ -4,13 +4,17 @@ Writes into ``--out``: ``run.json`` (what was evaluated, with which settings), o
 episode in ``results.jsonl``, and, at the end (also after Ctrl-C), ``summary.json`` and
 ``report.md`` with its plots and pictures of failed episodes. ``--resume`` skips the
 episodes already in ``results.jsonl``; the settings must match the run being resumed.
+SIGTERM (what a job scheduler or ``kill`` sends) is taken like Ctrl-C: the running workers
+are stopped rather than left to finish their episodes unowned, and the summary is written.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -174,12 +178,22 @@ def _eval(args: argparse.Namespace) -> int:
         progress(r)
 
     executor = make_executor(args.executor, args.workers, args.episode_timeout)
-    interrupted = False
+    interrupted: int | None = None
+    terminated = []
+
+    def on_sigterm(signum, frame) -> None:
+        terminated.append(signum)
+        raise KeyboardInterrupt
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread else None
     try:
         executor.run(jobs, on_result)
     except KeyboardInterrupt:
-        interrupted = True
+        interrupted = 128 + (signal.SIGTERM if terminated else signal.SIGINT)
     finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
         log.close()
         if not args.quiet:
             sys.stderr.write("\n")
@@ -194,5 +208,5 @@ def _eval(args: argparse.Namespace) -> int:
           f"{summary['reasoner_calls_per_episode']} -> {report}")
     if interrupted:
         print("interrupted; `--resume` with the same options continues", file=sys.stderr)
-        return 130
+        return interrupted
     return 0
