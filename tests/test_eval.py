@@ -87,22 +87,30 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
         assert r.returncode == 2 and "Traceback" not in r.stderr, (bad, r.stderr)
 
 
-def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
-    eps = short_episodes(tmp_path, 6, limit=10.0)
-    out = tmp_path / "out"
+def _eval_until(eps: Path, out: Path, lines_written: int) -> subprocess.Popen:
+    """``sysnav eval`` on two workers in its own process group, returned once
+    ``results.jsonl`` holds ``lines_written`` lines (or the run ended)."""
     env = dict(os.environ, HF_HUB_OFFLINE="1")
     proc = subprocess.Popen([sys.executable, "-m", "sysnav.cli.main", "eval", "--episodes",
                              str(eps), "--workers", "2", "--out", str(out), "--quiet"],
                             env=env, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                            stderr=subprocess.PIPE, text=True)
     results = out / "results.jsonl"
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
-        if results.exists() and len(results.read_text().splitlines()) >= 2:
+        if results.exists() and len(results.read_text().splitlines()) >= lines_written:
             break
         time.sleep(0.1)
+    return proc
+
+
+def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
+    eps = short_episodes(tmp_path, 6, limit=10.0)
+    out = tmp_path / "out"
+    results = out / "results.jsonl"
+    proc = _eval_until(eps, out, 2)
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc.communicate()
     before = read_results(results)
     assert 2 <= len(before) < 6, "the kill must land midway"
     res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out),
@@ -124,17 +132,8 @@ def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
 def test_sigterm_midway_stops_the_workers_and_still_writes_the_summary(tmp_path):
     eps = short_episodes(tmp_path, 6, limit=10.0)
     out = tmp_path / "out"
-    env = dict(os.environ, HF_HUB_OFFLINE="1")
-    proc = subprocess.Popen([sys.executable, "-m", "sysnav.cli.main", "eval", "--episodes",
-                             str(eps), "--workers", "2", "--out", str(out), "--quiet"],
-                            env=env, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
     results = out / "results.jsonl"
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and proc.poll() is None:
-        if results.exists() and len(results.read_text().splitlines()) >= 1:
-            break
-        time.sleep(0.1)
+    proc = _eval_until(eps, out, 1)
     # To the parent alone, as a scheduler or `kill` sends it.
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
