@@ -179,7 +179,7 @@ def _eval(args: argparse.Namespace) -> int:
 
     executor = make_executor(args.executor, args.workers, args.episode_timeout)
     interrupted: int | None = None
-    terminated = []
+    terminated: list[int] = []
 
     def on_sigterm(signum, frame) -> None:
         terminated.append(signum)
