@@ -269,7 +269,7 @@ def test_the_follower_target_does_not_cut_a_bend_round_a_jamb():
 
 
 def _apartment_drive(seed: int, start: tuple[float, float], goal: tuple[float, float],
-                    limit: float, body: str = "humanoid") -> tuple[str, int]:
+                     limit: float, body: str = "humanoid") -> tuple[str, int]:
     """One autonomy drive in generated apartment ``seed``: (status, collisions)."""
     world = generate_world("apartment", seed)
     sim = Simulator(WorldScene(world), body, SimConfig(panorama=None), seed=seed)

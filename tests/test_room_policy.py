@@ -25,7 +25,8 @@ class ScriptedReasoner:
         self.asked.append((current.id, new.id))
         return EarlyStop(self.switch, "scripted")
 
-    def room_query(self, candidates: list[RoomInfo], goal: Goal, trajectory=None) -> RoomChoice:
+    def room_query(self, candidates: list[RoomInfo], goal: Goal,
+                   trajectory: np.ndarray | None = None) -> RoomChoice:
         self.queried.append([r.id for r in candidates])
         return RoomChoice(self.pick, "scripted", {})
 
