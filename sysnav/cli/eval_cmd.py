@@ -118,7 +118,7 @@ def _eval(args: argparse.Namespace) -> int:
     from sysnav.eval.job import EvalJob, EvalSettings
     from sysnav.eval.metrics import summarise
     from sysnav.eval.report import write_report
-    from sysnav.eval.results import ResultsLog
+    from sysnav.eval.results import ResultsLog, read_results
     from sysnav.eval.suites import get_suite, materialise
 
     if args.limit is not None and args.limit <= 0:
@@ -197,7 +197,9 @@ def _eval(args: argparse.Namespace) -> int:
         log.close()
         if not args.quiet:
             sys.stderr.write("\n")
-    results = [r for r in log.results if r["id"] in ids]
+    # The file, not the log's memory, is the record: a signal can land between a line's
+    # write and its bookkeeping, and the summary must count what is on disk.
+    results = [r for r in read_results(log.path) if r["id"] in ids]
     summary = summarise(results)
     summary["source"] = source
     summary["complete"] = len(results) == len(episodes)
