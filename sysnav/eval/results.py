@@ -45,8 +45,7 @@ class ResultsLog:
         if self.path.exists() and not resume:
             raise SysNavInputError(f"{self.path} exists; pass --resume to continue that run "
                                    f"or choose another --out")
-        self.results = read_results(self.path)
-        self.done = {r["id"] for r in self.results}
+        self.done = {r["id"] for r in read_results(self.path)}
         self._repair_tail()
         self._f = open(self.path, "a", encoding="utf-8")
 
@@ -67,7 +66,6 @@ class ResultsLog:
         self._f.flush()
         os.fsync(self._f.fileno())
         self.done.add(result["id"])
-        self.results.append(result)
 
     def close(self) -> None:
         self._f.close()
