@@ -6,7 +6,7 @@ import numpy as np
 
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig
 from sysnav.reasoning.protocol import EarlyStop, RoomChoice, RoomInfo
-from sysnav.scene.graph import RoomNode, SceneGraph
+from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph
 from sysnav.types import Goal
 
 GOAL = Goal("toilet", [], "toilet")
@@ -40,26 +40,38 @@ def _graph() -> SceneGraph:
     return g
 
 
-def test_each_new_room_is_put_to_the_reasoner_at_most_max_early_stop_times():
+def _see(g: SceneGraph, rid: str, category: str) -> None:
+    oid = f"obj_{len(g.objects)}"
+    g.objects[oid] = ObjectNode(oid, category, 0.9, (0.0, 0.0, 0.5), (0.5, 0.5, 0.5),
+                                room=rid)
+
+
+def test_each_room_is_put_to_the_reasoner_at_most_max_early_stop_times():
     g = _graph()
+    for rid in g.rooms:
+        _see(g, rid, "sink")
     reasoner = ScriptedReasoner(switch=False)
     policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=2))
     policy.current = "a"
-    for _ in range(3):
-        assert not policy.on_new_rooms(g, ["b", "d", "a", "zz"], np.zeros(2))
-    # Never the room the robot is in, a covered room or a room the graph no longer holds.
-    assert reasoner.asked == [("a", "b"), ("a", "b")]
+    for cat in ("towel", "mirror", "bathtub"):
+        assert not policy.on_news(g, ["b", "zz"], np.zeros(2))
+        _see(g, "b", cat)
+    # Never the room the robot is in, a covered room or a room the graph no longer holds;
+    # rooms with no news are not asked about twice.
+    assert reasoner.asked == [("a", "b"), ("a", "c"), ("a", "b")]
 
 
 def test_a_switch_makes_the_new_room_current_and_no_early_stop_mode_asks_nothing():
     g = _graph()
+    for rid in ("b", "c"):
+        _see(g, rid, "sink")
     policy = RoomPolicy(ScriptedReasoner(switch=True), GOAL)
     policy.current = "a"
-    assert policy.on_new_rooms(g, ["c", "b"], np.zeros(2))
-    assert policy.current == "c"
+    assert policy.on_news(g, ["c"], np.zeros(2))
+    assert policy.current == "c", "a room new at this update is asked about first"
     off = RoomPolicy(ScriptedReasoner(switch=True), GOAL, RoomPolicyConfig(early_stop=False))
     off.current = "a"
-    assert not off.on_new_rooms(g, ["b"], np.zeros(2)) and off.current == "a"
+    assert not off.on_news(g, ["b"], np.zeros(2)) and off.current == "a"
     assert off.reasoner.asked == []
 
 
@@ -77,3 +89,27 @@ def test_the_room_query_offers_only_uncovered_rooms_and_asks_nothing_when_one_is
     assert policy.choose_next(g, np.zeros(2)) == "c" and len(reasoner.queried) == 2
     g.rooms["c"].state = "covered"
     assert policy.choose_next(g, np.zeros(2)) is None
+
+
+def test_a_room_is_asked_about_once_something_is_seen_in_it_and_again_on_news():
+    """An empty new room is not worth a question; the first object seen there is, a second
+    category is again, the same categories seen again are not, and ``max_early_stop``
+    still bounds it."""
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=2))
+    policy.current = "a"
+    assert not policy.on_news(g, ["b"], np.zeros(2)) and reasoner.asked == []
+    _see(g, "b", "sink")
+    policy.on_news(g, [], np.zeros(2))
+    policy.on_news(g, [], np.zeros(2))
+    assert reasoner.asked == [("a", "b")]
+    _see(g, "b", "sink")
+    policy.on_news(g, [], np.zeros(2))
+    assert reasoner.asked == [("a", "b")]
+    _see(g, "b", "towel")
+    _see(g, "d", "toilet")
+    policy.on_news(g, [], np.zeros(2))
+    _see(g, "b", "mirror")
+    policy.on_news(g, [], np.zeros(2))
+    assert reasoner.asked == [("a", "b"), ("a", "b")], "covered rooms and the budget hold"

@@ -155,7 +155,7 @@ class SysNavAgent:
             if self.policy.current in g.rooms and g.rooms[self.policy.current].state == \
                     "unvisited":
                 g.rooms[self.policy.current].state = "exploring"
-            if new and self.mode == "explore" and self.policy.on_new_rooms(g, new, here):
+            if self.mode == "explore" and self.policy.on_news(g, new, here):
                 self._event(obs.t, f"early stop: switch to {self.policy.current}")
                 self._plan_at = -1e9
             self._check_targets(obs, here)

@@ -1,7 +1,7 @@
 """``RoomPolicy``: rooms as the unit of decision (paper Sec. IV-B).
 
-Early-stop mode: while room i is explored and a new room j appears, the reasoner says stay or
-switch (each room is put to it at most ``max_early_stop`` times). Room-query mode: when room i
+Early-stop mode: while room i is explored and something is seen in another uncovered room j,
+the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times). Room-query mode: when room i
 is covered without the target, the reasoner picks among the uncovered rooms. The contexts are
 built from the scene graph only.
 """
@@ -38,19 +38,31 @@ class RoomPolicy:
         self.goal = goal
         self.config = config
         self.current: str | None = None
+        self._asked_with: dict[str, frozenset[str]] = {}
 
-    def on_new_rooms(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray
-                     ) -> bool:
-        """Early stop: returns True when the policy switched to one of the new rooms."""
+    def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
+        """Early stop, when there is something to judge a room by; returns True when the
+        policy switched. An uncovered room other than the current one is put to the reasoner
+        once an object has been seen in it, and again whenever new categories turn up there,
+        up to ``max_early_stop`` times; rooms that appeared at this update (``new_rooms``)
+        are asked about first. A room is almost always empty when it first appears (a
+        doorway glimpsed from across the current room), and asking then spent its one
+        question on "nothing there yet": in building-0047 the kitchen was asked about empty,
+        then showed a refrigerator and a sink, and was not asked about again until the room
+        the robot was in had been covered in full."""
         if not self.config.early_stop or self.current not in graph.rooms:
             return False
         cur = graph.rooms[self.current]
-        for rid in new_rooms:
+        order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
+        for rid in order:
             room = graph.rooms.get(rid)
-            if room is None or room.state == "covered" or rid == self.current:
+            if room is None or room.state == "covered" or rid == self.current or \
+                    room.early_stop_queries >= self.config.max_early_stop:
                 continue
-            if room.early_stop_queries >= self.config.max_early_stop:
+            cats = frozenset(o.category for o in graph.objects_in(rid))
+            if not cats or self._asked_with.get(rid) == cats:
                 continue
+            self._asked_with[rid] = cats
             room.early_stop_queries += 1
             verdict = self.reasoner.early_stop(room_info(graph, cur, robot),
                                                room_info(graph, room, robot), self.goal)
