@@ -1,9 +1,9 @@
 """``RoomPolicy``: rooms as the unit of decision (paper Sec. IV-B).
 
 Early-stop mode: while room i is explored and something is seen in another uncovered room j,
-the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times). Room-query mode: when room i
-is covered without the target, the reasoner picks among the uncovered rooms. The contexts are
-built from the scene graph only.
+the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times).
+Room-query mode: when room i is covered without the target, the reasoner picks among the
+uncovered rooms. The contexts are built from the scene graph only.
 """
 
 from __future__ import annotations
