@@ -229,8 +229,8 @@ def test_frontiers_are_ordered_by_path_length_not_straight_line():
 
 def test_bench_json_reports_every_budget_of_the_design():
     # Ten simulated seconds: in the demo episode early stop sends the robot out of the
-    # bathroom at 2 s, and its first in-room plan comes only once it has entered the next
-    # room, at 4 s, the very end of the old 4 s run.
+    # bathroom at 2 s, towards the next room's entry point, and its first in-room plan
+    # comes at the next replan, at 4 s, the very end of the old 4 s run.
     res = sysnav("bench", "--json", "--seconds", "10")
     assert res.returncode == 0, res.stderr[-2000:]
     out = json.loads(res.stdout)

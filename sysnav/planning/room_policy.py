@@ -38,7 +38,8 @@ class RoomPolicy:
         self.goal = goal
         self.config = config
         self.current: str | None = None
-        self._asked_with: dict[str, frozenset[str]] = {}
+        # Per room, the categories seen there at each early-stop question put about it.
+        self._asked: dict[str, list[frozenset[str]]] = {}
 
     def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
         """Early stop, when there is something to judge a room by; returns True when the
@@ -56,14 +57,14 @@ class RoomPolicy:
         order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
         for rid in order:
             room = graph.rooms.get(rid)
+            asked = self._asked.get(rid, [])
             if room is None or room.state == "covered" or rid == self.current or \
-                    room.early_stop_queries >= self.config.max_early_stop:
+                    len(asked) >= self.config.max_early_stop:
                 continue
             cats = frozenset(o.category for o in graph.objects_in(rid))
-            if not cats or self._asked_with.get(rid) == cats:
+            if not cats or (asked and asked[-1] == cats):
                 continue
-            self._asked_with[rid] = cats
-            room.early_stop_queries += 1
+            self._asked[rid] = asked + [cats]
             verdict = self.reasoner.early_stop(room_info(graph, cur, robot),
                                                room_info(graph, room, robot), self.goal)
             if verdict.switch:

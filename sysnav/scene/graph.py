@@ -28,7 +28,6 @@ class RoomNode:
     best_view_cells: int = 0
     area: float = 0.0
     centroid: tuple[float, float] = (0.0, 0.0)
-    early_stop_queries: int = 0
 
 
 @dataclass
