@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 
 from sysnav.grid import GridSpec
-from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer, tsp_order
+from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer, line_of_sight, tsp_order
 from sysnav.scene.builder import coverage_cells
 
 RADIUS = 0.25
@@ -165,3 +165,32 @@ def test_a_room_whose_way_in_runs_far_round_is_not_taken_for_covered():
     assert len(plan.waypoints)
     assert (plan.waypoints[:, 0] < 3.0).all() and (plan.waypoints[:, 1] < 3.0).all()
     assert plan.cost > 18.0, "the tour's cost is the way round, not the 3 m through the wall"
+
+
+def test_line_of_sight_matches_marching_each_segment_in_world_units():
+    """The vectorised test against the plain reading of its rule: sample each segment every
+    ``step``, convert each sample to its cell, and call the pair visible when every sample
+    off the end cell's neighbourhood lies on a free-or-unknown cell (or off the grid)."""
+    rng = np.random.default_rng(3)
+    grid = GridSpec(-1.0, -2.0, 0.1, 60, 80)
+    passable = rng.random(grid.shape) > 0.08
+    a = rng.uniform([-1.5, -2.5], [7.5, 4.5], (400, 2))
+    b = a + rng.uniform(-3.0, 3.0, (400, 2))
+    step = 0.08
+    n = max(2, int(np.ceil(np.linalg.norm(b - a, axis=1).max() / step)))
+    want = []
+    for p, q in zip(a, b):
+        ok = True
+        for t in np.linspace(0.0, 1.0, n)[1:-1]:
+            s = p + (q - p) * t
+            if np.linalg.norm(s - q) < 0.15:
+                continue
+            r, c = grid.to_index(s)
+            if grid.contains(r, c) and not passable[r, c]:
+                ok = False
+                break
+        want.append(ok)
+    got = line_of_sight(passable, grid, a, b, step)
+    assert got.tolist() == want
+    assert 0.2 < np.mean(want) < 0.9
+

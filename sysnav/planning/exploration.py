@@ -72,17 +72,25 @@ class ExplorationPlan:
 
 def line_of_sight(free_or_unknown: np.ndarray, grid: GridSpec, a: np.ndarray, b: np.ndarray,
                   step: float) -> np.ndarray:
-    """For segment pairs (N x 2 starts, N x 2 ends): no occupied cell strictly between."""
+    """For segment pairs (N x 2 starts, N x 2 ends): no occupied cell strictly between.
+
+    Samples are looked up by flat index and a sample's distance to the end comes from its
+    place along the segment: a plan tests tens of thousands of pairs, and per-sample norms
+    and index conversions were most of its time."""
     vec = b - a
     length = np.linalg.norm(vec, axis=1)
     n = max(2, int(math.ceil(length.max() / step)) if len(length) else 2)
     ts = np.linspace(0.0, 1.0, n)[1:-1]
-    pts = a[:, None, :] + vec[:, None, :] * ts[None, :, None]
-    r, c = grid.to_index(pts)
+    res = grid.resolution
+    x = (a[:, 0:1] + vec[:, 0:1] * ts[None] - grid.origin_x) / res
+    y = (a[:, 1:2] + vec[:, 1:2] * ts[None] - grid.origin_y) / res
+    c = np.floor(x).astype(np.int32)
+    r = np.floor(y).astype(np.int32)
     inside = grid.contains(r, c)
-    r, c = np.clip(r, 0, grid.rows - 1), np.clip(c, 0, grid.cols - 1)
-    ok = free_or_unknown[r, c] | ~inside
-    near_end = (np.linalg.norm(pts - b[:, None, :], axis=2) < grid.resolution * 1.5)
+    np.clip(r, 0, grid.rows - 1, out=r)
+    np.clip(c, 0, grid.cols - 1, out=c)
+    ok = free_or_unknown.ravel()[r * grid.cols + c] | ~inside
+    near_end = length[:, None] * (1.0 - ts)[None] < res * 1.5
     return np.all(ok | near_end, axis=1)
 
 
@@ -174,24 +182,37 @@ class InRoomExplorer:
         (obstacles, and steps it cannot climb), ``room`` the room's mask, ``covered`` cells
         already seen from within ``d_cover``."""
         cfg = self.config
-        unknown = ~(free | occupied)
-        grown = ndimage.binary_dilation(room, iterations=2)
-        nonfree = ~free
-        boundary = nonfree & ndimage.binary_dilation(free & room)
-        surface = boundary & grown & ~covered
-        sr, sc = np.nonzero(surface)
+        empty = ExplorationPlan(np.zeros((0, 2)), [], 0, 0.0)
+        rows, cols = np.nonzero(room)
+        if not len(rows):
+            return empty
+        # The raster work is done in a window round the room: wide enough for the two-cell
+        # growth and for every clearance the candidate test compares, so the results are
+        # those of the whole map (a 40-room map is 50 times the size of one room).
+        res = grid.resolution
+        pad = int(math.ceil((self.radius + cfg.clearance) / res)) + 4
+        r0, c0 = max(rows.min() - pad, 0), max(cols.min() - pad, 0)
+        win = (slice(r0, min(rows.max() + pad + 1, grid.rows)),
+               slice(c0, min(cols.max() + pad + 1, grid.cols)))
+        w_free, w_occ, w_room = free[win], occupied[win], room[win]
+        w_grown = ndimage.binary_dilation(w_room, iterations=2)
+        boundary = ~w_free & ndimage.binary_dilation(w_free & w_room)
+        sr, sc = np.nonzero(boundary & w_grown & ~covered[win])
         if len(sr) == 0:
-            return ExplorationPlan(np.zeros((0, 2)), [], 0, 0.0)
+            return empty
         if len(sr) > cfg.max_surface:
             keep = self.rng.choice(len(sr), cfg.max_surface, replace=False)
             sr, sc = sr[keep], sc[keep]
-        surf_xy = grid.to_world(sr, sc)
-        clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
-        ok = free & room & (clearance > self.radius + cfg.clearance)
-        step = max(1, int(round(cfg.candidate_spacing / grid.resolution)))
+        surf_xy = grid.to_world(sr + r0, sc + c0)
+        clearance = ndimage.distance_transform_edt(~w_occ) * res
+        ok = w_free & w_room & (clearance > self.radius + cfg.clearance)
+        step = max(1, int(round(cfg.candidate_spacing / res)))
         lattice = np.zeros_like(ok)
-        lattice[::step, ::step] = True
-        spots = ok & lattice
+        lattice[(-r0) % step::step, (-c0) % step::step] = True
+        spots = np.zeros(grid.shape, dtype=bool)
+        spots[win] = ok & lattice
+        grown = np.zeros(grid.shape, dtype=bool)
+        grown[win] = w_grown
         geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin,
                             cfg.close_holes)
         if spots.any() and not (spots & np.isfinite(geo)).any():
@@ -212,7 +233,7 @@ class InRoomExplorer:
             cand, cgeo = cand[keep], cgeo[keep]
         d = np.linalg.norm(cand[:, None] - surf_xy[None], axis=2)
         ci, si = np.nonzero(d <= cfg.d_cover)
-        passable = free | unknown
+        passable = free | ~occupied
         vis = line_of_sight(passable, grid, cand[ci], surf_xy[si], grid.resolution * 0.8)
         cover = np.zeros((len(cand), len(surf_xy)), dtype=bool)
         cover[ci[vis], si[vis]] = True
