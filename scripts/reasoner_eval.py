@@ -1,7 +1,9 @@
-"""PriorReasoner on generated apartments: room-type accuracy from objects (with the confusion
+"""PriorReasoner on generated worlds: room-type accuracy from objects (with the confusion
 matrix) and how often room queries pick a room that holds the target, against random choice.
 
-Run: ``python scripts/reasoner_eval.py [--worlds 100] [--rooms home|any]``. The script reads the
+Run: ``python scripts/reasoner_eval.py [--kind apartment|building] [--worlds 100]
+[--rooms home|building|any] [--queries 3]`` (buildings: 40 rooms each, the building vocabulary unless
+``--rooms`` says otherwise). The script reads the
 world truth to build contexts and to score; the reasoner itself sees only categories.
 """
 
@@ -32,18 +34,22 @@ def _info(room, objects, rng: np.random.Generator | None = None, share: float = 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--worlds", type=int, default=100)
-    ap.add_argument("--rooms", default="home")
+    ap.add_argument("--kind", choices=("apartment", "building"), default="apartment")
+    ap.add_argument("--rooms", default=None)
     ap.add_argument("--seed", type=int, default=500)
+    ap.add_argument("--queries", type=int, default=3, help="room queries per world")
     args = ap.parse_args()
+    rooms = args.rooms or ("home" if args.kind == "apartment" else "building")
+    size = None if args.kind == "apartment" else 40
     t = time.perf_counter()
-    reasoner = PriorReasoner(rooms=args.rooms)
-    print(f"reasoner ready in {time.perf_counter() - t:.1f} s (vocabulary {args.rooms})")
+    reasoner = PriorReasoner(rooms=rooms)
+    print(f"reasoner ready in {time.perf_counter() - t:.1f} s (vocabulary {rooms})")
     rng = np.random.default_rng(args.seed)
     confusion: dict[tuple[str, str], int] = collections.Counter()
     hits = random_hits = queries = 0
     latencies = []
     for k in range(args.worlds):
-        world = generate_world("apartment", args.seed + k)
+        world = generate_world(args.kind, args.seed + k, size)
         for room in world.rooms:
             info = _info(room, world.objects)
             if not info.objects:
@@ -51,7 +57,7 @@ def main() -> None:
             guess = reasoner.room_category(info)
             confusion[(room.type, guess.type)] += 1
         cats = sorted({o.category for o in world.objects})
-        for _ in range(3):
+        for _ in range(args.queries):
             target = str(rng.choice(cats))
             holders = {o.room for o in world.objects if o.category == target}
             start = world.rooms[int(rng.integers(len(world.rooms)))]
@@ -78,7 +84,7 @@ def main() -> None:
     total = sum(confusion.values())
     correct = sum(v for (a, b), v in confusion.items() if a == b)
     print(f"room type from objects: accuracy {correct / total:.3f} over {total} rooms "
-          f"({args.worlds} apartments)")
+          f"({args.worlds} {args.kind}s)")
     width = max(len(t) for t in types)
     print("truth \\ guess".ljust(width + 2) + " ".join(t[:7].rjust(7) for t in types))
     for a in types:

@@ -246,3 +246,30 @@ def test_oracle_reads_the_truth():
     assert oracle.relation(cup, table, "on").holds
     chair = ObjectInfo("z", "chair", 0.9, (1.0, 1.0, 0.45), (0.5, 0.5, 0.9))
     assert oracle.object_attribute(chair, "color").value == "red"
+
+
+def test_prior_names_the_rooms_of_generated_buildings_from_their_objects():
+    """Room types from the objects in them, over three generated 40-room buildings (117
+    furnished rooms). With the dictionary words as prompts the prior read 62% of them right
+    and 7 of the 12 storerooms as pantries (a "pantry" is a food store to the language
+    model); with the measured room prompts, 72% and every storeroom."""
+    from sysnav.sim.generator import generate_world
+
+    prior = PriorReasoner(rooms="building")
+    right = total = 0
+    storage: list[str] = []
+    for seed in (40, 41, 42):
+        world = generate_world("building", seed, 40)
+        for room in world.rooms:
+            objs = [ObjectInfo(o.id, o.category, 0.8, o.center, o.size)
+                    for o in world.objects if o.room == room.id]
+            if not objs:
+                continue
+            guess = prior.room_category(RoomInfo(room.id, objects=objs)).type
+            right += guess == room.type
+            total += 1
+            if room.type == "storage":
+                storage.append(guess)
+    assert total > 100
+    assert right / total >= 0.68
+    assert len(storage) >= 8 and storage.count("storage") >= 0.75 * len(storage)

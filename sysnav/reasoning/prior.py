@@ -1,13 +1,14 @@
 """``PriorReasoner``: the offline reasoner, common sense from a sentence-embedding model.
 
-Affinities come from all-MiniLM-L6-v2 with prompts measured on generated apartments
-(``scripts/reasoner_eval.py``): objects and room types each embedded as the mean over a few
-prompt templates ("a {object} in a room", "a {room} in a house", ...), and every room type's mean affinity to the
-whole object vocabulary subtracted first (calibration: without it, generic rooms such as
-"living room" attract every object). A room's relevance to a goal adds three terms: the goal's
-affinity to the room's type, its affinity to the objects seen there (a microwave is found by a
-refrigerator) and whether the goal category itself was seen there; room choice subtracts a
-distance cost. Colours come from the best-view crop, relations from the 3D boxes.
+Affinities come from all-MiniLM-L6-v2 with prompts measured on generated apartments and
+buildings (``scripts/reasoner_eval.py``): objects and room types each embedded as the mean over
+a few prompt templates ("a {object} in a room", "a {room} in a house", ...), and every room
+type's mean affinity to the whole object vocabulary subtracted first (calibration: without it,
+generic rooms such as "living room" attract every object). A room's relevance to a goal adds
+three terms: the goal's affinity to the room's type, its affinity to the objects seen there (a
+microwave is found by a refrigerator) and whether the goal category itself was seen there; room
+choice subtracts a distance cost. Colours come from the best-view crop, relations from the 3D
+boxes.
 """
 
 from __future__ import annotations
@@ -31,6 +32,12 @@ _ROOM_TEMPLATES = {
     "any": ("a {}", "inside a {}", "a photo of a {}"),
 }
 _OBJECT_TEMPLATES = ("a {} in a room", "a room with a {}")
+# Room words as the language model reads them best, measured on the rooms of 12 generated
+# buildings (``scripts/reasoner_eval.py --kind building --seed 700``): with the dictionary
+# words, "pantry" drew storerooms (33 of 45) and labs (16 of 45), since a pantry is a food
+# store; with these, room types from objects went from 65% to 77% right.
+_ROOM_PROMPTS = {"pantry": "kitchenette", "lab": "laboratory",
+                 "restroom": "restroom with toilets"}
 
 
 def _ensemble(encoder: TextEncoder, templates: tuple[str, ...], words: list[str]) -> np.ndarray:
@@ -56,7 +63,7 @@ class PriorReasoner:
         self.object_weight = object_weight
         self.log = DecisionLog()
         self._room_emb = _ensemble(self.encoder, _ROOM_TEMPLATES[rooms],
-                                   [V.phrase(t) for t in self.room_types])
+                                   [_ROOM_PROMPTS.get(t, V.phrase(t)) for t in self.room_types])
         vocab = self._objects(list(V.OBJECTS))
         self._base = (vocab @ self._room_emb.T).mean(axis=0)
         self._room_words = self.encoder.encode([V.phrase(t) for t in self.room_types])
