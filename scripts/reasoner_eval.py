@@ -1,10 +1,10 @@
 """PriorReasoner on generated worlds: room-type accuracy from objects (with the confusion
 matrix) and how often room queries pick a room that holds the target, against random choice.
 
-Run: ``python scripts/reasoner_eval.py [--kind apartment|building] [--worlds 100]
-[--rooms home|building|any] [--queries 3]`` (buildings: 40 rooms each, the building vocabulary unless
-``--rooms`` says otherwise). The script reads the
-world truth to build contexts and to score; the reasoner itself sees only categories.
+Run: ``python scripts/reasoner_eval.py [--kind apartment|building] [--worlds 100] [--rooms
+home|building|any] [--queries 3]`` (buildings: 40 rooms each, the building vocabulary unless
+``--rooms`` says otherwise). The script reads the world truth to build contexts and to score;
+the reasoner itself sees only categories.
 """
 
 from __future__ import annotations

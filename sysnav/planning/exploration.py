@@ -188,7 +188,7 @@ class InRoomExplorer:
             return empty
         # The raster work is done in a window round the room: wide enough for the two-cell
         # growth and for every clearance the candidate test compares, so the results are
-        # those of the whole map (a 40-room map is 50 times the size of one room).
+        # those of the whole map (a 40-room building's map is tens of times one room's).
         res = grid.resolution
         pad = int(math.ceil((self.radius + cfg.clearance) / res)) + 4
         r0, c0 = max(rows.min() - pad, 0), max(cols.min() - pad, 0)
