@@ -74,23 +74,26 @@ def line_of_sight(free_or_unknown: np.ndarray, grid: GridSpec, a: np.ndarray, b:
                   step: float) -> np.ndarray:
     """For segment pairs (N x 2 starts, N x 2 ends): no occupied cell strictly between.
 
-    Samples are looked up by flat index and a sample's distance to the end comes from its
-    place along the segment: a plan tests tens of thousands of pairs, and per-sample norms
-    and index conversions were most of its time."""
+    Samples are looked up by flat index, with x and y kept apart: a plan tests tens of
+    thousands of pairs, and the stacked N x n x 2 arrays, their fancy indexing and the
+    norm over them were most of its time. The float operations are those of the stacked
+    version, so cells on a boundary fall the same way."""
     vec = b - a
     length = np.linalg.norm(vec, axis=1)
     n = max(2, int(math.ceil(length.max() / step)) if len(length) else 2)
     ts = np.linspace(0.0, 1.0, n)[1:-1]
     res = grid.resolution
-    x = (a[:, 0:1] + vec[:, 0:1] * ts[None] - grid.origin_x) / res
-    y = (a[:, 1:2] + vec[:, 1:2] * ts[None] - grid.origin_y) / res
-    c = np.floor(x).astype(np.int32)
-    r = np.floor(y).astype(np.int32)
+    x = a[:, 0:1] + vec[:, 0:1] * ts[None]
+    y = a[:, 1:2] + vec[:, 1:2] * ts[None]
+    c = np.floor((x - grid.origin_x) / res).astype(np.int32)
+    r = np.floor((y - grid.origin_y) / res).astype(np.int32)
     inside = grid.contains(r, c)
     np.clip(r, 0, grid.rows - 1, out=r)
     np.clip(c, 0, grid.cols - 1, out=c)
     ok = free_or_unknown.ravel()[r * grid.cols + c] | ~inside
-    near_end = length[:, None] * (1.0 - ts)[None] < res * 1.5
+    x -= b[:, 0:1]
+    y -= b[:, 1:2]
+    near_end = np.sqrt(x * x + y * y) < res * 1.5
     return np.all(ok | near_end, axis=1)
 
 
