@@ -193,4 +193,3 @@ def test_line_of_sight_matches_marching_each_segment_in_world_units():
     got = line_of_sight(passable, grid, a, b, step)
     assert got.tolist() == want
     assert 0.2 < np.mean(want) < 0.9
-
