@@ -212,16 +212,16 @@ class InRoomExplorer:
         step = max(1, int(round(cfg.candidate_spacing / res)))
         lattice = np.zeros_like(ok)
         lattice[(-r0) % step::step, (-c0) % step::step] = True
-        spots = np.zeros(grid.shape, dtype=bool)
-        spots[win] = ok & lattice
+        spots = ok & lattice
         grown = np.zeros(grid.shape, dtype=bool)
         grown[win] = w_grown
         geo = geodesic_from(grid, free, occupied, robot, self.radius, grown, cfg.window_margin,
                             cfg.close_holes)
-        if spots.any() and not (spots & np.isfinite(geo)).any():
+        if spots.any() and not (spots & np.isfinite(geo[win])).any():
             geo = geodesic_from(grid, free, occupied, robot, self.radius, grown,
                                 cfg.wide_margin, cfg.close_holes)
-        cr, cc = np.nonzero(spots & np.isfinite(geo))
+        cr, cc = np.nonzero(spots & np.isfinite(geo[win]))
+        cr, cc = cr + r0, cc + c0
         cand = grid.to_world(cr, cc)
         cgeo = geo[cr, cc]
         near = np.linalg.norm(cand - robot, axis=1) <= cfg.horizon
