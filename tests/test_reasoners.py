@@ -273,3 +273,20 @@ def test_prior_names_the_rooms_of_generated_buildings_from_their_objects():
     assert total > 100
     assert right / total >= 0.68
     assert len(storage) >= 8 and storage.count("storage") >= 0.75 * len(storage)
+
+
+def test_the_prior_weighs_a_glimpse_of_the_goal_by_its_confidence(prior):
+    """A room with nothing in it but a confident glimpse of the goal beats a room of
+    unrelated things; one at the detector's noise floor adds nothing; a confirmed object
+    counts more than any glimpse."""
+    goal = Goal("bookshelf", [], "bookshelf")
+    shelf = lambda c: ObjectInfo("obj_9", "bookshelf", c, (0, 0, 0.9), (1, 0.4, 1.8))  # noqa: E731
+    a, _ = _rooms()
+    bare = RoomInfo("room_c", distance=3.0)
+    assert prior.relevance(RoomInfo("room_c", sightings=[shelf(0.3)]), goal) == \
+        pytest.approx(prior.relevance(bare, goal))
+    glimpsed = RoomInfo("room_c", distance=3.0, sightings=[shelf(0.55)])
+    assert prior.early_stop(a, glimpsed, goal).switch
+    assert not prior.early_stop(a, bare, goal).switch
+    confirmed = RoomInfo("room_c", objects=[shelf(0.55)])
+    assert prior.relevance(confirmed, goal) > prior.relevance(glimpsed, goal)

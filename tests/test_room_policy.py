@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig
-from sysnav.reasoning.protocol import EarlyStop, RoomChoice, RoomInfo
+from sysnav.reasoning.protocol import EarlyStop, ObjectInfo, RoomChoice, RoomInfo
 from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph
 from sysnav.types import Goal
 
@@ -19,10 +19,12 @@ class ScriptedReasoner:
     def __init__(self, switch: bool, pick: str = "") -> None:
         self.switch, self.pick = switch, pick
         self.asked: list[tuple[str, str]] = []
+        self.news: list[dict] = []
         self.queried: list[list[str]] = []
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
         self.asked.append((current.id, new.id))
+        self.news.append(new.summary())
         return EarlyStop(self.switch, "scripted")
 
     def room_query(self, candidates: list[RoomInfo], goal: Goal,
@@ -113,3 +115,24 @@ def test_a_room_is_asked_about_once_something_is_seen_in_it_and_again_on_news():
     _see(g, "b", "mirror")
     policy.on_news(g, [], np.zeros(2))
     assert reasoner.asked == [("a", "b"), ("a", "b")], "covered rooms and the budget hold"
+
+
+def test_a_room_with_only_a_glimpse_of_the_goal_is_asked_about_with_the_glimpse():
+    """A goal-category detection not confirmed yet is the only news a far room may offer;
+    the reasoner is asked about that room and told of the glimpse, and a second glimpse
+    there is news again."""
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False)
+    seen = reasoner.news
+    policy = RoomPolicy(reasoner, GOAL)
+    policy.current = "a"
+    glimpse = ObjectInfo("obj_9", "toilet", 0.55, (0.0, 0.0, 0.4), (0.5, 0.5, 0.8))
+    policy.sightings = {"c": [glimpse]}
+    policy.on_news(g, [], np.zeros(2))
+    policy.on_news(g, [], np.zeros(2))
+    assert [s["id"] for s in seen] == ["c"] and seen[0]["glimpsed"] == {"toilet": 0.55}
+    assert seen[0]["objects"] == {}
+    policy.sightings = {"c": [glimpse, ObjectInfo("obj_10", "toilet", 0.4, (1.0, 0.0, 0.4),
+                                                  (0.5, 0.5, 0.8))]}
+    policy.on_news(g, [], np.zeros(2))
+    assert [s["id"] for s in seen] == ["c", "c"]

@@ -26,7 +26,7 @@ from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig, room_info
 from sysnav.planning.targets import (TargetManager, approach_pose, box_gap, closer_pose,
                                      in_reach, stop_tolerance)
 from sysnav.reasoning.goal import GoalParser
-from sysnav.reasoning.protocol import Reasoner
+from sysnav.reasoning.protocol import ObjectInfo, Reasoner
 from sysnav.scene.builder import SceneGraphBuilder, coverage_mask, realign
 from sysnav.scene.graph import ObjectNode
 from sysnav.types import Command, Goal, Observation
@@ -121,6 +121,25 @@ class SysNavAgent:
             ans = self.reasoner.room_category(info)
             room.type, room.type_confidence = ans.type, ans.confidence
 
+    def _sightings(self) -> dict[str, list[ObjectInfo]]:
+        """Instances of the goal category detected but not confirmed yet, by room. The
+        detector reports a shelf across the building once, at the edge of its range, and
+        fusion waits for a second view before it makes an object node; until then the
+        glimpse is room-level evidence (in building-0029 three bookshelves were seen in the
+        first 16 s from 12 m away, and the robot covered three other rooms before it came
+        back to them)."""
+        fusion = self.perception.fusion
+        out: dict[str, list[ObjectInfo]] = {}
+        for inst in fusion.instances.values():
+            if inst.category != self.goal.category or inst.confirmed(fusion.config):
+                continue
+            rid = self.builder.room_at(inst.center[:2])
+            if rid is not None:
+                out.setdefault(rid, []).append(ObjectInfo(
+                    inst.id, inst.category, float(inst.confidence),
+                    tuple(float(v) for v in inst.center), tuple(float(v) for v in inst.size)))
+        return out
+
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()
         cmd = self._act(obs)
@@ -148,6 +167,7 @@ class SysNavAgent:
                 new = self.builder.update_rooms(occ, obs.t)
             self.builder.update_objects(self.perception.fusion.confirmed())
             self._type_rooms()
+            self.policy.sightings = self._sightings()
             g = self.builder.graph
             robot_room = self.builder.room_at(here)
             if self.policy.current is None or self.policy.current not in g.rooms:

@@ -23,12 +23,13 @@ class RoomPolicyConfig:
     max_early_stop: int = 2
 
 
-def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
+def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray,
+              sightings: list[ObjectInfo] | None = None) -> RoomInfo:
     objs = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size, dict(o.attributes))
             for o in graph.objects_in(room.id)]
     return RoomInfo(room.id, room.type, room.type_confidence, objs,
                     float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
-                    room.state, room.centroid, room.polygon)
+                    room.state, room.centroid, room.polygon, sightings=list(sightings or []))
 
 
 class RoomPolicy:
@@ -38,8 +39,13 @@ class RoomPolicy:
         self.goal = goal
         self.config = config
         self.current: str | None = None
+        # Per room, the goal-category sightings not confirmed yet (set by the agent).
+        self.sightings: dict[str, list[ObjectInfo]] = {}
         # Per room, the categories seen there at each early-stop question put about it.
         self._asked: dict[str, list[frozenset[str]]] = {}
+
+    def _info(self, graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
+        return room_info(graph, room, robot, self.sightings.get(room.id))
 
     def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
         """Early stop, when there is something to judge a room by; returns True when the
@@ -61,12 +67,13 @@ class RoomPolicy:
             if room is None or room.state == "covered" or rid == self.current or \
                     len(asked) >= self.config.max_early_stop:
                 continue
-            cats = frozenset(o.category for o in graph.objects_in(rid))
+            cats = frozenset([o.category for o in graph.objects_in(rid)] +
+                             [f"glimpsed {o.id}" for o in self.sightings.get(rid, [])])
             if not cats or (asked and asked[-1] == cats):
                 continue
             self._asked[rid] = asked + [cats]
-            verdict = self.reasoner.early_stop(room_info(graph, cur, robot),
-                                               room_info(graph, room, robot), self.goal)
+            verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
+                                               self._info(graph, room, robot), self.goal)
             if verdict.switch:
                 self.current = rid
                 return True
@@ -81,7 +88,7 @@ class RoomPolicy:
         if len(cands) == 1:
             self.current = cands[0].id
             return self.current
-        choice = self.reasoner.room_query([room_info(graph, r, robot) for r in cands],
+        choice = self.reasoner.room_query([self._info(graph, r, robot) for r in cands],
                                           self.goal, trajectory)
         self.current = choice.room_id if choice.room_id in graph.rooms else cands[0].id
         return self.current

@@ -35,6 +35,11 @@ class ObjectInfo:
 
 @dataclass
 class RoomInfo:
+    """What a decision knows of a room. ``objects`` are its confirmed object nodes;
+    ``sightings`` are goal-category detections seen once and not confirmed yet (a glimpse
+    through a doorway from across the building): weak evidence, but the only evidence a
+    room far away may offer."""
+
     id: str
     type: str = "unknown"
     type_confidence: float = 0.0
@@ -45,14 +50,21 @@ class RoomInfo:
     centroid: tuple[float, float] = (0.0, 0.0)
     polygon: np.ndarray | None = None
     image: np.ndarray | None = None
+    sightings: list[ObjectInfo] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         cats: dict[str, int] = {}
         for o in self.objects:
             cats[o.category] = cats.get(o.category, 0) + 1
-        return {"id": self.id, "type": self.type, "type_confidence": round(self.type_confidence, 2),
-                "objects": cats, "distance_m": round(self.distance, 1),
-                "area_m2": round(self.area, 1), "state": self.state}
+        out = {"id": self.id, "type": self.type, "type_confidence": round(self.type_confidence, 2),
+               "objects": cats, "distance_m": round(self.distance, 1),
+               "area_m2": round(self.area, 1), "state": self.state}
+        if self.sightings:
+            best: dict[str, float] = {}
+            for o in self.sightings:
+                best[o.category] = max(best.get(o.category, 0.0), round(o.confidence, 2))
+            out["glimpsed"] = best
+        return out
 
 
 @dataclass

@@ -36,7 +36,9 @@ from sysnav.types import Goal
 
 SYSTEM_PROMPT = ("You are the semantic reasoner of a mobile robot searching a building for an "
                  "object. You answer one question at a time with a single JSON object that "
-                 "follows the schema given, and nothing else.")
+                 "follows the schema given, and nothing else. A room's \"glimpsed\" entry "
+                 "lists goal-category detections seen once so far, with the detector's "
+                 "confidence: perhaps the goal, perhaps a false detection.")
 
 
 @dataclass(frozen=True)
