@@ -4,8 +4,9 @@ approach and base autonomy, with the mid level replaced (as the paper compares t
 - ``FrontierAgent`` (``frontier``): nearest-frontier exploration; it goes to the first
   confirmed instance of the goal category, constraints unchecked, and stops there.
 - ``SemanticFrontierAgent`` (``semantic-frontier``, VLFM-like): at every decision the
-  reasoner scores the frontiers, each described by the objects seen around it; constraints
-  are verified as SysNav verifies them.
+  reasoner scores the frontiers, each described by the objects seen around it (and the
+  glimpses of the goal there, as SysNav's rooms are); constraints are verified as SysNav
+  verifies them.
 
 Neither asks the reasoner about rooms: there is no room layer in their decisions.
 """
@@ -82,14 +83,18 @@ class SemanticFrontierAgent(FrontierAgent):
             return frontiers[0]
         objs = list(self.builder.graph.objects.values())
         centres = np.array([o.center[:2] for o in objs]).reshape(-1, 2)
+        glimpses = self.glimpses()
+        at = np.array([o.center[:2] for o in glimpses]).reshape(-1, 2)
         cands = []
         for f in frontiers[:12]:
             near = np.linalg.norm(centres - f.centroid, axis=1) < FRONTIER_CONTEXT
             infos = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size,
                                 dict(o.attributes)) for o, n in zip(objs, near) if n]
+            seen = np.linalg.norm(at - f.centroid, axis=1) < FRONTIER_CONTEXT
             cands.append(RoomInfo(f"frontier_{f.id}", "unknown", 0.0, infos, f.distance,
                                   float(f.size) * self.perception.map.grid.resolution ** 2,
-                                  "unvisited", tuple(f.centroid)))
+                                  "unvisited", tuple(f.centroid),
+                                  sightings=[o for o, n in zip(glimpses, seen) if n]))
         choice = self.reasoner.room_query(cands, self.goal,
                                           np.asarray(self.trajectory[-200:]))
         by_id = {f"frontier_{f.id}": f for f in frontiers}

@@ -121,23 +121,27 @@ class SysNavAgent:
             ans = self.reasoner.room_category(info)
             room.type, room.type_confidence = ans.type, ans.confidence
 
-    def _sightings(self) -> dict[str, list[ObjectInfo]]:
-        """Instances of the goal category detected but not confirmed yet, by room. The
-        detector reports a shelf across the building once, at the edge of its range, and
-        fusion waits for a second view before it makes an object node; until then the
-        glimpse is room-level evidence (in building-0029 three bookshelves were seen in the
-        first 16 s from 12 m away, and the robot covered three other rooms before it came
-        back to them)."""
+    def glimpses(self) -> list[ObjectInfo]:
+        """Instances of the goal category detected but not confirmed yet. The detector
+        reports a shelf across the building once, at the edge of its range, and fusion waits
+        for a second view before it makes an object node; until then the glimpse is evidence
+        for where to look (in building-0029 three bookshelves were seen in the first 16 s
+        from 12 m away, and the robot covered three other rooms before it came back to
+        them)."""
         fusion = self.perception.fusion
+        return [ObjectInfo(inst.id, inst.category, float(inst.confidence),
+                           tuple(float(v) for v in inst.center),
+                           tuple(float(v) for v in inst.size))
+                for inst in fusion.instances.values()
+                if inst.category == self.goal.category and not inst.confirmed(fusion.config)]
+
+    def _sightings(self) -> dict[str, list[ObjectInfo]]:
+        """The glimpses by room."""
         out: dict[str, list[ObjectInfo]] = {}
-        for inst in fusion.instances.values():
-            if inst.category != self.goal.category or inst.confirmed(fusion.config):
-                continue
-            rid = self.builder.room_at(inst.center[:2])
+        for info in self.glimpses():
+            rid = self.builder.room_at(info.center[:2])
             if rid is not None:
-                out.setdefault(rid, []).append(ObjectInfo(
-                    inst.id, inst.category, float(inst.confidence),
-                    tuple(float(v) for v in inst.center), tuple(float(v) for v in inst.size)))
+                out.setdefault(rid, []).append(info)
         return out
 
     def act(self, obs: Observation) -> Command:
