@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sysnav.agents.frontier import SemanticFrontierAgent
 from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.episodes import Episode
@@ -18,7 +19,7 @@ from sysnav.sim.simulator import WorldScene
 from sysnav.sim.world import WorldObject
 from sysnav.types import Detection, Pose
 
-from tests.worlds import box_room
+from tests.worlds import box_room, two_rooms_world
 
 START = (1.0, 2.0, 0.0)
 
@@ -78,3 +79,68 @@ def test_a_real_target_is_confirmed_and_stopped_at_within_reach():
     events = [e for _, e in agent.log.events]
     assert result["success"], (result, events)
     assert events[-1] == "stop at " + agent.target
+
+
+class FarGlimpse:
+    """The ideal detector, plus one "toilet" at 0.55 on the bedroom's far wall, seen
+    through the door in the first panorama only: the goal glimpsed once across the
+    building, never confirmed."""
+
+    def __init__(self, inner: SimDetector, camera: Pose) -> None:
+        self.inner = inner
+        self.camera = camera
+        self.calls = 0
+
+    def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
+        dets = self.inner.detect(rgb, prompts, image_id, instance, depth)
+        self.calls += 1
+        if self.calls == 1:
+            h, w = rgb.shape[:2]
+            ys, zs = np.meshgrid(np.linspace(2.3, 2.7, 20), np.linspace(0.3, 0.7, 20))
+            wall = np.column_stack([np.full(ys.size, 9.93), ys.ravel(), zs.ravel()])
+            v, u, _ = project_to_panorama(wall, self.camera, w, h)
+            mask = np.zeros((h, w), dtype=bool)
+            mask[v.min():v.max() + 1, u.min():u.max() + 1] = True
+            dets.append(Detection("toilet", 0.55, mask, image_id))
+        return dets
+
+
+def test_a_goal_glimpsed_once_through_a_door_is_put_to_the_reasoner_as_room_evidence():
+    """The glimpse is never confirmed, so it makes no object node; the room it lies in is
+    still asked about, with the glimpse, and the prior switches to that room for it."""
+    start = Pose(1.5, 2.0, get_embodiment("wheeled").camera_height, 0.0)
+    body = get_embodiment("wheeled")
+    world = two_rooms_world()
+    scene = WorldScene(world)
+    reasoner = PriorReasoner(rooms="home")
+    detector = FarGlimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
+    agent = SysNavAgent(body, detector, reasoner, AgentConfig(seed=3))
+    goal = GoalParser(shared_encoder()).parse("toilet")
+    run = run_episode(scene, Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), goal,
+                      agent, body, seed=3)
+    assert run.result["stop_reason"] != "error", run.result
+    assert not any(o.category == "toilet" for o in agent.builder.graph.objects.values())
+    asked = [r for r in reasoner.log.records if r.kind == "early_stop"
+             and "toilet" in r.context["new"].get("glimpsed", {})]
+    assert asked, [r.context for r in reasoner.log.records if r.kind == "early_stop"]
+    assert asked[0].answer["switch"], asked[0].answer
+    events = [e for _, e in agent.log.events]
+    assert any(e.startswith("early stop: switch") for e in events), events
+
+
+def test_semantic_frontier_describes_a_frontier_by_the_goal_glimpsed_near_it():
+    """The VLM-like baseline gets the same glimpse, on the frontier it lies beyond."""
+    start = Pose(1.5, 2.0, get_embodiment("wheeled").camera_height, 0.0)
+    body = get_embodiment("wheeled")
+    world = two_rooms_world()
+    scene = WorldScene(world)
+    reasoner = PriorReasoner(rooms="home")
+    detector = FarGlimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
+    agent = SemanticFrontierAgent(body, detector, reasoner, AgentConfig(seed=3))
+    goal = GoalParser(shared_encoder()).parse("toilet")
+    run = run_episode(scene, Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), goal,
+                      agent, body, seed=3)
+    assert run.result["stop_reason"] != "error", run.result
+    queries = [r.context["candidates"] for r in reasoner.log.records if r.kind == "room_query"]
+    glimpsed = [c for q in queries for c in q if "toilet" in c.get("glimpsed", {})]
+    assert queries and glimpsed, queries
