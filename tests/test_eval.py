@@ -70,6 +70,9 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     assert set(summary["by_difficulty"]) <= {"easy", "medium", "hard"}
     report = (out / "report.md").read_text()
     assert "## By category" in report and (out / "by_category.png").exists()
+    code = json.loads((out / "run.json").read_text())["code"]
+    assert code["sysnav"] and set(code) == {"sysnav", "git_commit", "git_dirty"}
+    assert code["git_commit"] is None or len(code["git_commit"]) == 40
 
     again = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--quiet")
     assert again.returncode == 2 and "--resume" in again.stderr

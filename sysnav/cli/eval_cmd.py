@@ -1,8 +1,8 @@
 """``sysnav eval``: many episodes, isolated in workers, every result kept the moment it ends.
 
-Writes into ``--out``: ``run.json`` (what was evaluated, with which settings), one line per
-episode in ``results.jsonl``, and, at the end (also after Ctrl-C), ``summary.json`` and
-``report.md`` with its plots and pictures of failed episodes. ``--resume`` skips the
+Writes into ``--out``: ``run.json`` (what was evaluated, with which settings and which code),
+one line per episode in ``results.jsonl``, and, at the end (also after Ctrl-C),
+``summary.json`` and ``report.md`` with its plots and pictures of failed episodes. ``--resume`` skips the
 episodes already in ``results.jsonl``; the settings must match the run being resumed.
 SIGTERM (what a job scheduler or ``kill`` sends) is taken like Ctrl-C: the running workers
 are stopped rather than left to finish their episodes unowned, and the summary is written.
@@ -13,12 +13,14 @@ from __future__ import annotations
 import argparse
 import json
 import signal
+import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 from typing import Any
 
+import sysnav
 from sysnav.errors import SysNavInputError
 
 RUN_FORMAT = "sysnav-eval-run/1"
@@ -56,6 +58,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vlm-model", default=None)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(handler=_eval)
+
+
+def _code_version() -> dict[str, Any]:
+    """Which code made the run: the package version and, from a git checkout, the commit
+    (and whether the tree had uncommitted changes). A table row is only reproducible from
+    the commit that made it."""
+    here = Path(sysnav.__file__).resolve().parent
+    out: dict[str, Any] = {"sysnav": sysnav.__version__, "git_commit": None, "git_dirty": None}
+    try:
+        commit = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"],
+                                capture_output=True, text=True, timeout=10)
+        if commit.returncode == 0:
+            out["git_commit"] = commit.stdout.strip()
+            status = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
+                                     "--untracked-files=no"],
+                                    capture_output=True, text=True, timeout=10)
+            out["git_dirty"] = bool(status.stdout.strip()) if status.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
 
 
 def _check_run(path: Path, record: dict[str, Any], resume: bool) -> None:
@@ -150,7 +172,8 @@ def _eval(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
                                   "episodes_file": str(Path(path).resolve()),
-                                  "settings": settings.to_dict()}, args.resume)
+                                  "settings": settings.to_dict(), "code": _code_version()},
+               args.resume)
     log = ResultsLog(out / "results.jsonl", args.resume)
     base = Path(path).resolve().parent
     texts: dict[Path, str] = {}
