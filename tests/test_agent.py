@@ -24,13 +24,18 @@ from tests.worlds import box_room, two_rooms_world
 START = (1.0, 2.0, 0.0)
 
 
-class WallGhost:
-    """The ideal detector, plus one confident "mirror" on the bare east wall in the first
-    panorama only: what a real detector's one-off mistake looks like."""
+class OneOff:
+    """The ideal detector, plus one made-up detection in the first panorama only: a patch of
+    wall at ``x`` (``ys`` by ``zs``, in metres) labelled ``category``. What a real
+    detector's one-off mistake, or a far object glimpsed once, looks like."""
 
-    def __init__(self, inner: SimDetector, camera: Pose) -> None:
+    def __init__(self, inner: SimDetector, camera: Pose, category: str, confidence: float,
+                 x: float, ys: tuple[float, float], zs: tuple[float, float]) -> None:
         self.inner = inner
         self.camera = camera
+        self.label = (category, confidence)
+        yy, zz = np.meshgrid(np.linspace(*ys, 40), np.linspace(*zs, 20))
+        self.patch = np.column_stack([np.full(yy.size, x), yy.ravel(), zz.ravel()])
         self.calls = 0
 
     def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
@@ -38,13 +43,22 @@ class WallGhost:
         self.calls += 1
         if self.calls == 1:
             h, w = rgb.shape[:2]
-            ys, zs = np.meshgrid(np.linspace(1.6, 2.4, 40), np.linspace(1.3, 1.7, 20))
-            wall = np.column_stack([np.full(ys.size, 5.93), ys.ravel(), zs.ravel()])
-            v, u, _ = project_to_panorama(wall, self.camera, w, h)
+            v, u, _ = project_to_panorama(self.patch, self.camera, w, h)
             mask = np.zeros((h, w), dtype=bool)
             mask[v.min():v.max() + 1, u.min():u.max() + 1] = True
-            dets.append(Detection("mirror", 0.9, mask, image_id))
+            dets.append(Detection(*self.label, mask, image_id))
         return dets
+
+
+def wall_ghost(inner: SimDetector, camera: Pose) -> OneOff:
+    """A confident "mirror" on the bare east wall of the 6 m box room."""
+    return OneOff(inner, camera, "mirror", 0.9, 5.93, (1.6, 2.4), (1.3, 1.7))
+
+
+def far_glimpse(inner: SimDetector, camera: Pose) -> OneOff:
+    """A "toilet" at 0.55 on the bedroom's far wall of ``two_rooms_world``, seen through
+    the door: the goal glimpsed once across the building, never confirmed."""
+    return OneOff(inner, camera, "toilet", 0.55, 9.93, (2.3, 2.7), (0.3, 0.7))
 
 
 def _run(world, goal_text: str, targets: list[str], detector_for, limit: float):
@@ -64,7 +78,7 @@ def test_a_confident_detection_on_a_bare_wall_is_rejected_close_up_not_stopped_a
                         "room_0")
     camera = Pose(START[0], START[1], get_embodiment("wheeled").camera_height, START[2])
     result, agent = _run(box_room(6.0, 4.0, objects=[chair]), "mirror", [],
-                         lambda d, body: WallGhost(d, camera), 60.0)
+                         lambda d, body: wall_ghost(d, camera), 60.0)
     events = [e for _, e in agent.log.events]
     assert any(e.startswith("target candidate") for e in events), events
     assert any(e.startswith("reject") and "close up" in e for e in events), events
@@ -81,44 +95,27 @@ def test_a_real_target_is_confirmed_and_stopped_at_within_reach():
     assert events[-1] == "stop at " + agent.target
 
 
-class FarGlimpse:
-    """The ideal detector, plus one "toilet" at 0.55 on the bedroom's far wall, seen
-    through the door in the first panorama only: the goal glimpsed once across the
-    building, never confirmed."""
-
-    def __init__(self, inner: SimDetector, camera: Pose) -> None:
-        self.inner = inner
-        self.camera = camera
-        self.calls = 0
-
-    def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
-        dets = self.inner.detect(rgb, prompts, image_id, instance, depth)
-        self.calls += 1
-        if self.calls == 1:
-            h, w = rgb.shape[:2]
-            ys, zs = np.meshgrid(np.linspace(2.3, 2.7, 20), np.linspace(0.3, 0.7, 20))
-            wall = np.column_stack([np.full(ys.size, 9.93), ys.ravel(), zs.ravel()])
-            v, u, _ = project_to_panorama(wall, self.camera, w, h)
-            mask = np.zeros((h, w), dtype=bool)
-            mask[v.min():v.max() + 1, u.min():u.max() + 1] = True
-            dets.append(Detection("toilet", 0.55, mask, image_id))
-        return dets
-
-
-def test_a_goal_glimpsed_once_through_a_door_is_put_to_the_reasoner_as_room_evidence():
-    """The glimpse is never confirmed, so it makes no object node; the room it lies in is
-    still asked about, with the glimpse, and the prior switches to that room for it."""
+def _glimpse_run(agent_cls):
+    """``agent_cls`` in ``two_rooms_world`` for 20 s, after a goal "toilet" glimpsed once
+    through the door from the start."""
     start = Pose(1.5, 2.0, get_embodiment("wheeled").camera_height, 0.0)
     body = get_embodiment("wheeled")
     world = two_rooms_world()
     scene = WorldScene(world)
     reasoner = PriorReasoner(rooms="home")
-    detector = FarGlimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
-    agent = SysNavAgent(body, detector, reasoner, AgentConfig(seed=3))
+    detector = far_glimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
+    agent = agent_cls(body, detector, reasoner, AgentConfig(seed=3))
     goal = GoalParser(shared_encoder()).parse("toilet")
     run = run_episode(scene, Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), goal,
                       agent, body, seed=3)
     assert run.result["stop_reason"] != "error", run.result
+    return agent, reasoner
+
+
+def test_a_goal_glimpsed_once_through_a_door_is_put_to_the_reasoner_as_room_evidence():
+    """The glimpse is never confirmed, so it makes no object node; the room it lies in is
+    still asked about, with the glimpse, and the prior switches to that room for it."""
+    agent, reasoner = _glimpse_run(SysNavAgent)
     assert not any(o.category == "toilet" for o in agent.builder.graph.objects.values())
     asked = [r for r in reasoner.log.records if r.kind == "early_stop"
              and "toilet" in r.context["new"].get("glimpsed", {})]
@@ -130,17 +127,7 @@ def test_a_goal_glimpsed_once_through_a_door_is_put_to_the_reasoner_as_room_evid
 
 def test_semantic_frontier_describes_a_frontier_by_the_goal_glimpsed_near_it():
     """The VLM-like baseline gets the same glimpse, on the frontier it lies beyond."""
-    start = Pose(1.5, 2.0, get_embodiment("wheeled").camera_height, 0.0)
-    body = get_embodiment("wheeled")
-    world = two_rooms_world()
-    scene = WorldScene(world)
-    reasoner = PriorReasoner(rooms="home")
-    detector = FarGlimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
-    agent = SemanticFrontierAgent(body, detector, reasoner, AgentConfig(seed=3))
-    goal = GoalParser(shared_encoder()).parse("toilet")
-    run = run_episode(scene, Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), goal,
-                      agent, body, seed=3)
-    assert run.result["stop_reason"] != "error", run.result
+    _, reasoner = _glimpse_run(SemanticFrontierAgent)
     queries = [r.context["candidates"] for r in reasoner.log.records if r.kind == "room_query"]
     glimpsed = [c for q in queries for c in q if "toilet" in c.get("glimpsed", {})]
     assert queries and glimpsed, queries
