@@ -283,9 +283,9 @@ def test_the_prior_weighs_a_glimpse_of_the_goal_by_its_confidence(prior):
     shelf = lambda c: ObjectInfo("obj_9", "bookshelf", c, (0, 0, 0.9), (1, 0.4, 1.8))  # noqa: E731
     a, _ = _rooms()
     bare = RoomInfo("room_c", distance=3.0)
-    assert prior.relevance(RoomInfo("room_c", sightings=[shelf(0.3)]), goal) == \
+    assert prior.relevance(RoomInfo("room_c", glimpses=[shelf(0.3)]), goal) == \
         pytest.approx(prior.relevance(bare, goal))
-    glimpsed = RoomInfo("room_c", distance=3.0, sightings=[shelf(0.55)])
+    glimpsed = RoomInfo("room_c", distance=3.0, glimpses=[shelf(0.55)])
     assert prior.early_stop(a, glimpsed, goal).switch
     assert not prior.early_stop(a, bare, goal).switch
     confirmed = RoomInfo("room_c", objects=[shelf(0.55)])

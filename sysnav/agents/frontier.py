@@ -94,7 +94,7 @@ class SemanticFrontierAgent(FrontierAgent):
             cands.append(RoomInfo(f"frontier_{f.id}", "unknown", 0.0, infos, f.distance,
                                   float(f.size) * self.perception.map.grid.resolution ** 2,
                                   "unvisited", tuple(f.centroid),
-                                  sightings=[o for o, n in zip(glimpses, seen) if n]))
+                                  glimpses=[o for o, n in zip(glimpses, seen) if n]))
         choice = self.reasoner.room_query(cands, self.goal,
                                           np.asarray(self.trajectory[-200:]))
         by_id = {f"frontier_{f.id}": f for f in frontiers}

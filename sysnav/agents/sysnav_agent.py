@@ -135,7 +135,7 @@ class SysNavAgent:
                 for inst in fusion.instances.values()
                 if inst.category == self.goal.category and not inst.confirmed(fusion.config)]
 
-    def _sightings(self) -> dict[str, list[ObjectInfo]]:
+    def _glimpses_by_room(self) -> dict[str, list[ObjectInfo]]:
         """The glimpses by room."""
         out: dict[str, list[ObjectInfo]] = {}
         for info in self.glimpses():
@@ -171,7 +171,7 @@ class SysNavAgent:
                 new = self.builder.update_rooms(occ, obs.t)
             self.builder.update_objects(self.perception.fusion.confirmed())
             self._type_rooms()
-            self.policy.sightings = self._sightings()
+            self.policy.glimpses = self._glimpses_by_room()
             g = self.builder.graph
             robot_room = self.builder.room_at(here)
             if self.policy.current is None or self.policy.current not in g.rooms:

@@ -2,8 +2,9 @@
 
 Writes into ``--out``: ``run.json`` (what was evaluated, with which settings and which code),
 one line per episode in ``results.jsonl``, and, at the end (also after Ctrl-C),
-``summary.json`` and ``report.md`` with its plots and pictures of failed episodes. ``--resume`` skips the
-episodes already in ``results.jsonl``; the settings must match the run being resumed.
+``summary.json`` and ``report.md`` with its plots and pictures of failed episodes.
+``--resume`` skips the episodes already in ``results.jsonl``; the settings must match the run
+being resumed.
 SIGTERM (what a job scheduler or ``kill`` sends) is taken like Ctrl-C: the running workers
 are stopped rather than left to finish their episodes unowned, and the summary is written.
 """

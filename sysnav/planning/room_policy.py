@@ -24,12 +24,12 @@ class RoomPolicyConfig:
 
 
 def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray,
-              sightings: list[ObjectInfo] | None = None) -> RoomInfo:
+              glimpses: list[ObjectInfo] | None = None) -> RoomInfo:
     objs = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size, dict(o.attributes))
             for o in graph.objects_in(room.id)]
     return RoomInfo(room.id, room.type, room.type_confidence, objs,
                     float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
-                    room.state, room.centroid, room.polygon, sightings=list(sightings or []))
+                    room.state, room.centroid, room.polygon, glimpses=list(glimpses or []))
 
 
 class RoomPolicy:
@@ -39,13 +39,13 @@ class RoomPolicy:
         self.goal = goal
         self.config = config
         self.current: str | None = None
-        # Per room, the goal-category sightings not confirmed yet (set by the agent).
-        self.sightings: dict[str, list[ObjectInfo]] = {}
+        # Per room, the glimpses of the goal: detections not confirmed yet (set by the agent).
+        self.glimpses: dict[str, list[ObjectInfo]] = {}
         # Per room, the categories seen there at each early-stop question put about it.
         self._asked: dict[str, list[frozenset[str]]] = {}
 
     def _info(self, graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
-        return room_info(graph, room, robot, self.sightings.get(room.id))
+        return room_info(graph, room, robot, self.glimpses.get(room.id))
 
     def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
         """Early stop, when there is something to judge a room by; returns True when the
@@ -68,7 +68,7 @@ class RoomPolicy:
                     len(asked) >= self.config.max_early_stop:
                 continue
             cats = frozenset([o.category for o in graph.objects_in(rid)] +
-                             [f"glimpsed {o.id}" for o in self.sightings.get(rid, [])])
+                             [f"glimpsed {o.id}" for o in self.glimpses.get(rid, [])])
             if not cats or (asked and asked[-1] == cats):
                 continue
             self._asked[rid] = asked + [cats]

@@ -7,9 +7,8 @@ type's mean affinity to the whole object vocabulary subtracted first (calibratio
 generic rooms such as "living room" attract every object). A room's relevance to a goal adds
 three terms: the goal's affinity to the room's type, its affinity to the objects seen there (a
 microwave is found by a refrigerator) and whether the goal category itself was seen there (a
-confirmed object, or a sighting weighted by its confidence); room choice subtracts a distance
-cost. Colours come from the best-view crop, relations from the 3D
-boxes.
+confirmed object, or a glimpse weighted by its confidence); room choice subtracts a distance
+cost. Colours come from the best-view crop, relations from the 3D boxes.
 """
 
 from __future__ import annotations
@@ -53,7 +52,7 @@ class PriorReasoner:
     def __init__(self, encoder: TextEncoder | None = None, rooms: str = "any",
                  distance_cost: float = 0.015, switch_margin: float = 0.04,
                  type_weight: float = 2.0, object_weight: float = 1.0,
-                 sighting_floor: float = 0.3) -> None:
+                 glimpse_floor: float = 0.3) -> None:
         if rooms not in V.ROOM_PRESETS:
             raise ValueError(f"unknown room vocabulary {rooms!r}; choose one of "
                              f"{', '.join(V.ROOM_PRESETS)}")
@@ -63,7 +62,7 @@ class PriorReasoner:
         self.switch_margin = switch_margin
         self.type_weight = type_weight
         self.object_weight = object_weight
-        self.sighting_floor = sighting_floor
+        self.glimpse_floor = glimpse_floor
         self.log = DecisionLog()
         self._room_emb = _ensemble(self.encoder, _ROOM_TEMPLATES[rooms],
                                    [_ROOM_PROMPTS.get(t, V.phrase(t)) for t in self.room_types])
@@ -133,7 +132,7 @@ class PriorReasoner:
                 self.encoder.encode([f"a {V.phrase(goal.category)}"])[0]
             obj_term = float(np.sort(sims)[-3:].mean())
         seen = 1.0 if goal.category in cats else max(
-            [self.sighting_weight(o.confidence) for o in room.sightings
+            [self.glimpse_weight(o.confidence) for o in room.glimpses
              if o.category == goal.category], default=0.0)
         score = self.type_weight * type_term + self.object_weight * obj_term + seen
         for c in goal.constraints:
@@ -141,13 +140,13 @@ class PriorReasoner:
                 score += 0.6 * (self.room_match(room.type, c.value) - 0.5)
         return score
 
-    def sighting_weight(self, confidence: float) -> float:
+    def glimpse_weight(self, confidence: float) -> float:
         """How much a goal-category detection seen once counts, against 1 for a confirmed
         one. Measured in six hard building episodes (realistic detector): of the goal-category
         instances created, the twelve false ones left unconfirmed scored 0.25-0.46 (most
         within 2 m, on a wall beside the robot), the six true ones 0.46-0.62 (7-10 m away);
-        below ``sighting_floor`` a sighting counts for nothing, and 0.3 above it in full."""
-        return float(np.clip((confidence - self.sighting_floor) / 0.3, 0.0, 1.0))
+        below ``glimpse_floor`` a glimpse counts for nothing, and 0.3 above it in full."""
+        return float(np.clip((confidence - self.glimpse_floor) / 0.3, 0.0, 1.0))
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
         t0 = time.perf_counter()

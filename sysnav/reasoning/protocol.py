@@ -36,7 +36,7 @@ class ObjectInfo:
 @dataclass
 class RoomInfo:
     """What a decision knows of a room. ``objects`` are its confirmed object nodes;
-    ``sightings`` are goal-category detections seen once and not confirmed yet (a glimpse
+    ``glimpses`` are goal-category detections seen once and not confirmed yet (a glimpse
     through a doorway from across the building): weak evidence, but the only evidence a
     room far away may offer."""
 
@@ -50,7 +50,7 @@ class RoomInfo:
     centroid: tuple[float, float] = (0.0, 0.0)
     polygon: np.ndarray | None = None
     image: np.ndarray | None = None
-    sightings: list[ObjectInfo] = field(default_factory=list)
+    glimpses: list[ObjectInfo] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         cats: dict[str, int] = {}
@@ -59,9 +59,9 @@ class RoomInfo:
         out = {"id": self.id, "type": self.type, "type_confidence": round(self.type_confidence, 2),
                "objects": cats, "distance_m": round(self.distance, 1),
                "area_m2": round(self.area, 1), "state": self.state}
-        if self.sightings:
+        if self.glimpses:
             best: dict[str, float] = {}
-            for o in self.sightings:
+            for o in self.glimpses:
                 best[o.category] = max(best.get(o.category, 0.0), round(o.confidence, 2))
             out["glimpsed"] = best
         return out
