@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import sysnav as sysnav_pkg
 from sysnav.eval.episodes import EpisodeMaker, load_episodes, save_episodes
 from sysnav.eval.executors import LocalExecutor
 from sysnav.eval.job import EvalJob, EvalSettings
@@ -71,8 +72,14 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     report = (out / "report.md").read_text()
     assert "## By category" in report and (out / "by_category.png").exists()
     code = json.loads((out / "run.json").read_text())["code"]
-    assert code["sysnav"] and set(code) == {"sysnav", "git_commit", "git_dirty"}
-    assert code["git_commit"] is None or len(code["git_commit"]) == 40
+    git = ["git", "-C", str(Path(sysnav_pkg.__file__).parent)]
+    head = subprocess.run(git + ["rev-parse", "HEAD"], capture_output=True, text=True)
+    status = subprocess.run(git + ["status", "--porcelain", "--untracked-files=no"],
+                            capture_output=True, text=True)
+    in_git = head.returncode == 0
+    assert code == {"sysnav": sysnav_pkg.__version__,
+                    "git_commit": head.stdout.strip() if in_git else None,
+                    "git_dirty": bool(status.stdout.strip()) if in_git else None}
 
     again = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--quiet")
     assert again.returncode == 2 and "--resume" in again.stderr

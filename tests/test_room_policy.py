@@ -123,13 +123,13 @@ def test_a_room_with_only_a_glimpse_of_the_goal_is_asked_about_with_the_glimpse(
     there is news again."""
     g = _graph()
     reasoner = ScriptedReasoner(switch=False)
-    seen = reasoner.news
     policy = RoomPolicy(reasoner, GOAL)
     policy.current = "a"
     glimpse = ObjectInfo("obj_9", "toilet", 0.55, (0.0, 0.0, 0.4), (0.5, 0.5, 0.8))
     policy.glimpses = {"c": [glimpse]}
     policy.on_news(g, [], np.zeros(2))
     policy.on_news(g, [], np.zeros(2))
+    seen = reasoner.news
     assert [s["id"] for s in seen] == ["c"] and seen[0]["glimpsed"] == {"toilet": 0.55}
     assert seen[0]["objects"] == {}
     policy.glimpses = {"c": [glimpse, ObjectInfo("obj_10", "toilet", 0.4, (1.0, 0.0, 0.4),

@@ -125,9 +125,9 @@ class SysNavAgent:
         """Instances of the goal category detected but not confirmed yet. The detector
         reports a shelf across the building once, at the edge of its range, and fusion waits
         for a second view before it makes an object node; until then the glimpse is evidence
-        for where to look (in building-0029 three bookshelves were seen in the first 16 s
-        from 12 m away, and the robot covered three other rooms before it came back to
-        them)."""
+        for where to look (in building-0029 three bookshelves were seen once each in the
+        first 16 s, 7 to 9 m away, and the robot covered three other rooms before it came
+        back to them)."""
         fusion = self.perception.fusion
         return [ObjectInfo(inst.id, inst.category, float(inst.confidence),
                            tuple(float(v) for v in inst.center),
