@@ -87,6 +87,15 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     assert len(lines(out / "results.jsonl")) == 3
     resumed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet")
     assert resumed.returncode == 0 and len(lines(out / "results.jsonl")) == 3
+    # A run begun by other code and resumed by this one says so, in run.json and to the user.
+    run = json.loads((out / "run.json").read_text())
+    run["code"] = dict(code, git_commit="0" * 40, git_dirty=False)
+    run.pop("resumed_with", None)
+    (out / "run.json").write_text(json.dumps(run))
+    mixed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet")
+    assert mixed.returncode == 0 and f"begun at commit {'0' * 40}" in mixed.stderr
+    after = json.loads((out / "run.json").read_text())
+    assert after["code"]["git_commit"] == "0" * 40 and after["resumed_with"] == [code]
     other = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume",
                    "--agent", "frontier", "--quiet")
     assert other.returncode == 2 and "settings differ" in other.stderr

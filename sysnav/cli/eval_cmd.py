@@ -4,7 +4,8 @@ Writes into ``--out``: ``run.json`` (what was evaluated, with which settings and
 one line per episode in ``results.jsonl``, and, at the end (also after Ctrl-C),
 ``summary.json`` and ``report.md`` with its plots and pictures of failed episodes.
 ``--resume`` skips the episodes already in ``results.jsonl``; the settings must match the run
-being resumed.
+being resumed, and other code than the run began with is let through with a warning and
+listed in ``run.json`` under ``resumed_with``.
 SIGTERM (what a job scheduler or ``kill`` sends) is taken like Ctrl-C: the running workers
 are stopped rather than left to finish their episodes unowned, and the summary is written.
 """
@@ -99,6 +100,17 @@ def _check_run(path: Path, record: dict[str, Any], resume: bool) -> None:
         if old.get(key) != record.get(key):
             raise SysNavInputError(f"--resume: {key} differ from the run in {path.parent} "
                                    f"({old.get(key)} vs {record.get(key)})")
+    code = record.get("code", {})
+    if old.get("code") != code or code.get("git_dirty"):
+        # Other code (or code that cannot be told apart: uncommitted changes) may finish a
+        # run, say after a fix to a crash, but its results are then not all of one commit;
+        # run.json keeps every code record that wrote to it, and the user is told.
+        old.setdefault("resumed_with", []).append(code)
+        path.write_text(json.dumps(old, indent=1) + "\n")
+        began = (old.get("code") or {}).get("git_commit")
+        dirty = " with uncommitted changes" if code.get("git_dirty") else ""
+        print(f"warning: resuming a run begun at commit {began} with commit "
+              f"{code.get('git_commit')}{dirty}; run.json lists both", file=sys.stderr)
 
 
 class _Progress:
