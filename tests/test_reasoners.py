@@ -290,3 +290,21 @@ def test_the_prior_weighs_a_glimpse_of_the_goal_by_its_confidence(prior):
     assert not prior.early_stop(a, bare, goal).switch
     confirmed = RoomInfo("room_c", objects=[shelf(0.55)])
     assert prior.relevance(confirmed, goal) > prior.relevance(glimpsed, goal)
+
+
+def test_the_prior_expects_of_an_unseen_room_what_it_expects_of_rooms_at_large(prior):
+    """A room nothing is seen in scores the mean the model gives the room types, whatever
+    its distance: below a kitchen for a microwave, above a bedroom, so early stop leaves a
+    bedroom for an unseen room and stays in a kitchen; a glimpse there adds its weight."""
+    goal = Goal("microwave", [], "microwave")
+    bedroom, kitchen = _rooms()
+    unseen = RoomInfo("room_u", distance=12.0)
+    expected = prior.unknown_relevance(goal)
+    assert prior.relevance(unseen, goal) == pytest.approx(expected)
+    assert prior.relevance(RoomInfo("room_v", distance=1.0), goal) == pytest.approx(expected)
+    assert prior.relevance(bedroom, goal) < expected < prior.relevance(kitchen, goal)
+    assert prior.early_stop(bedroom, unseen, goal).switch
+    assert not prior.early_stop(kitchen, unseen, goal).switch
+    glimpsed = RoomInfo("room_u", glimpses=[ObjectInfo("obj_9", "microwave", 0.6,
+                                                       (0, 0, 1), (0.5, 0.4, 0.3))])
+    assert prior.relevance(glimpsed, goal) == pytest.approx(expected + 1.0)

@@ -136,3 +136,27 @@ def test_a_room_with_only_a_glimpse_of_the_goal_is_asked_about_with_the_glimpse(
                                                   (0.5, 0.5, 0.8))]}
     policy.on_news(g, [], np.zeros(2))
     assert [s["id"] for s in seen] == ["c", "c"]
+
+
+def test_a_room_that_shows_something_is_weighed_against_the_nearest_unseen_room():
+    """Once the current room shows something, it is put to the reasoner against the
+    nearest uncovered room nothing is seen in yet (not a covered one), again when it shows
+    more, within ``max_early_stop``; a switch makes the unseen room current."""
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=2))
+    policy.current = "a"
+    robot = np.array([2.2, 0.0])
+    assert not policy.on_news(g, [], robot) and reasoner.asked == []
+    _see(g, "a", "bed")
+    policy.on_news(g, [], robot)
+    policy.on_news(g, [], robot)
+    assert reasoner.asked == [("a", "c")], "c is nearer than b; d is covered"
+    assert reasoner.news[0]["objects"] == {}
+    for cat in ("nightstand", "wardrobe"):
+        _see(g, "a", cat)
+        policy.on_news(g, [], robot)
+    assert reasoner.asked == [("a", "c"), ("a", "c")]
+    switching = RoomPolicy(ScriptedReasoner(switch=True), GOAL)
+    switching.current = "a"
+    assert switching.on_news(g, [], robot) and switching.current == "c"

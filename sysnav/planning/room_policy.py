@@ -43,6 +43,8 @@ class RoomPolicy:
         self.glimpses: dict[str, list[ObjectInfo]] = {}
         # Per room, the categories seen there at each early-stop question put about it.
         self._asked: dict[str, list[frozenset[str]]] = {}
+        # Per current room, what it showed each time it was weighed against an unseen room.
+        self._asked_unseen: dict[str, list[frozenset[str]]] = {}
 
     def _info(self, graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
         return room_info(graph, room, robot, self.glimpses.get(room.id))
@@ -67,8 +69,7 @@ class RoomPolicy:
             if room is None or room.state == "covered" or rid == self.current or \
                     len(asked) >= self.config.max_early_stop:
                 continue
-            cats = frozenset([o.category for o in graph.objects_in(rid)] +
-                             [f"glimpsed {o.id}" for o in self.glimpses.get(rid, [])])
+            cats = self._seen(graph, rid)
             if not cats or (asked and asked[-1] == cats):
                 continue
             self._asked[rid] = asked + [cats]
@@ -77,7 +78,37 @@ class RoomPolicy:
             if verdict.switch:
                 self.current = rid
                 return True
-        return False
+        return self._against_the_unseen(graph, robot)
+
+    def _against_the_unseen(self, graph: SceneGraph, robot: np.ndarray) -> bool:
+        """Early stop against the nearest room nothing has been seen in yet, asked when
+        what the current room shows changes (``max_early_stop`` times a room). Only rooms
+        with something seen in them were put to the reasoner before, so a room that read as
+        a poor place for the goal on entry was still covered in full whenever the rest of
+        the building was unseen: in building-0020 ("microwave") a lounge, then a restroom,
+        then another lounge, while the pantry was down the corridor."""
+        cur = graph.rooms[self.current]
+        cats = self._seen(graph, self.current)
+        asked = self._asked_unseen.get(self.current, [])
+        if not cats or len(asked) >= self.config.max_early_stop or (asked and asked[-1] == cats):
+            return False
+        unseen = [r for r in graph.rooms.values() if r.state != "covered" and
+                  r.id != self.current and not self._seen(graph, r.id)]
+        if not unseen:
+            return False
+        self._asked_unseen[self.current] = asked + [cats]
+        room = min(unseen, key=lambda r: (float(np.linalg.norm(np.asarray(r.centroid) - robot)),
+                                          r.id))
+        verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
+                                           self._info(graph, room, robot), self.goal)
+        if verdict.switch:
+            self.current = room.id
+        return verdict.switch
+
+    def _seen(self, graph: SceneGraph, rid: str) -> frozenset[str]:
+        """What a room shows: the categories of its objects and its glimpses."""
+        return frozenset([o.category for o in graph.objects_in(rid)] +
+                         [f"glimpsed {o.id}" for o in self.glimpses.get(rid, [])])
 
     def choose_next(self, graph: SceneGraph, robot: np.ndarray,
                     trajectory: np.ndarray | None = None) -> str | None:

@@ -69,6 +69,7 @@ class PriorReasoner:
         vocab = self._objects(list(V.OBJECTS))
         self._base = (vocab @ self._room_emb.T).mean(axis=0)
         self._room_words = self.encoder.encode([V.phrase(t) for t in self.room_types])
+        self._unknown: dict[tuple, float] = {}
 
     def _objects(self, categories: list[str]) -> np.ndarray:
         return _ensemble(self.encoder, _OBJECT_TEMPLATES, [V.phrase(c) for c in categories])
@@ -113,7 +114,39 @@ class PriorReasoner:
         return float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
 
     def relevance(self, room: RoomInfo, goal: Goal) -> float:
-        """How promising a room is for the goal (higher is better; roughly in [-0.2, 1.5])."""
+        """How promising a room is for the goal (higher is better; roughly in [-0.2, 1.5]).
+        Of a room with nothing seen in it and no type yet, the type and object terms are
+        what the model expects of a room unseen (``unknown_relevance``), not zero: any room
+        with a few objects seen scored above zero on their likeness to the goal alone, so a
+        restroom next door beat the whole unseen building for a microwave, and the robot
+        covered it in full."""
+        seen = 1.0 if goal.category in {o.category for o in room.objects} else max(
+            [self.glimpse_weight(o.confidence) for o in room.glimpses
+             if o.category == goal.category], default=0.0)
+        if not room.objects and room.type_confidence <= 0:
+            return self.unknown_relevance(goal) + seen
+        return self._context_relevance(room, goal) + seen
+
+    def unknown_relevance(self, goal: Goal) -> float:
+        """The relevance expected of a room unseen: the mean over the room types of a room
+        of that type holding the four objects the model finds likeliest there (the goal
+        left out), every type counted alike."""
+        key = (goal.category, tuple((c.kind, c.value) for c in goal.constraints))
+        if key not in self._unknown:
+            cats = [c for c in V.OBJECTS if c != goal.category]
+            aff = self._objects(cats) @ self._room_emb.T - self._base
+            vals = []
+            for k, rtype in enumerate(self.room_types):
+                objs = [ObjectInfo(f"typical_{n}", cats[i], 1.0, (0.0, 0.0, 0.0),
+                                   (0.0, 0.0, 0.0))
+                        for n, i in enumerate(np.argsort(-aff[:, k])[:4])]
+                vals.append(self._context_relevance(
+                    RoomInfo(f"typical_{rtype}", rtype, 0.5, objs), goal))
+            self._unknown[key] = float(np.mean(vals))
+        return self._unknown[key]
+
+    def _context_relevance(self, room: RoomInfo, goal: Goal) -> float:
+        """The type, object and room-constraint terms (all but the goal seen itself)."""
         g = self._objects([goal.category])[0]
         cats = [o.category for o in room.objects]
         if room.type in self.room_types and room.type_confidence > 0:
@@ -131,10 +164,7 @@ class PriorReasoner:
             sims = self.encoder.encode([f"a {V.phrase(c)}" for c in cats]) @ \
                 self.encoder.encode([f"a {V.phrase(goal.category)}"])[0]
             obj_term = float(np.sort(sims)[-3:].mean())
-        seen = 1.0 if goal.category in cats else max(
-            [self.glimpse_weight(o.confidence) for o in room.glimpses
-             if o.category == goal.category], default=0.0)
-        score = self.type_weight * type_term + self.object_weight * obj_term + seen
+        score = self.type_weight * type_term + self.object_weight * obj_term
         for c in goal.constraints:
             if c.kind == "room":
                 score += 0.6 * (self.room_match(room.type, c.value) - 0.5)
