@@ -38,7 +38,9 @@ SYSTEM_PROMPT = ("You are the semantic reasoner of a mobile robot searching a bu
                  "object. You answer one question at a time with a single JSON object that "
                  "follows the schema given, and nothing else. A room's \"glimpsed\" entry "
                  "lists goal-category detections seen once so far, with the detector's "
-                 "confidence: perhaps the goal, perhaps a false detection.")
+                 "confidence: perhaps the goal, perhaps a false detection. A room of type "
+                 "\"unknown\" with no objects is one the robot has not seen into yet: it may "
+                 "be any kind of room.")
 
 
 @dataclass(frozen=True)
