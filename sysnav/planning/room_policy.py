@@ -1,7 +1,9 @@
 """``RoomPolicy``: rooms as the unit of decision (paper Sec. IV-B).
 
 Early-stop mode: while room i is explored and something is seen in another uncovered room j,
-the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times).
+the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times);
+what room i shows is also weighed against the nearest uncovered room nothing is seen in yet,
+so that a room that reads as a poor place for the goal is left for the unseen building.
 Room-query mode: when room i is covered without the target, the reasoner picks among the
 uncovered rooms. The contexts are built from the scene graph only.
 """
