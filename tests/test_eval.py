@@ -254,8 +254,11 @@ def test_bench_json_reports_every_budget_of_the_design():
     assert res.returncode == 0, res.stderr[-2000:]
     out = json.loads(res.stdout)
     for key in ("agent_step_ms", "panorama_update_ms", "map_update_ms", "fusion_update_ms",
-                "graph_update_ms", "local_planner_ms", "exploration_plan_ms"):
+                "graph_update_ms", "local_planner_ms", "exploration_plan_ms",
+                "panorama_step_ms"):
         assert set(out[key]) >= {"mean", "p95"} and out[key]["n"] > 0, key
+    # The budgeted panorama-rate work is part of what a panorama tick costs, not all of it.
+    assert out["panorama_update_ms"]["mean"] < out["panorama_step_ms"]["mean"]
     for key in ("building_step_ratio", "peak_memory_mb", "sim_realtime_factor"):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert sysnav("bench", "--seconds", "0").returncode == 2

@@ -5,6 +5,10 @@ scenario's own and the timings are single-core): the SysNav agent on the demo ap
 episode, and on an episode across a 40-room building. Module times are taken by wrapping the
 modules' methods on the live agent, so the figures are those of the real code path; the
 simulator's real-time factor is measured alone (no agent), as the budget defines it.
+``panorama_update_ms`` is the panorama-rate work the budget names (detection fusion and the
+scene graph's updates over each panorama's period); ``panorama_step_ms``, with no budget of
+its own, is the whole agent step on a panorama tick, with the map update, the simulated
+detector and the plans that happen to fall on it.
 """
 
 from __future__ import annotations
@@ -18,7 +22,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-BUDGETS = {"agent_step_ms": 20.0, "panorama_update_ms": 100.0, "map_update_ms": 10.0,
+BUDGETS = {"agent_step_ms": 20.0, "panorama_update_ms": 100.0, "panorama_step_ms": None,
+           "map_update_ms": 10.0,
            "fusion_update_ms": 50.0, "graph_update_ms": 100.0, "local_planner_ms": 5.0,
            "exploration_plan_ms": None,
            "building_step_ratio": 2.0, "peak_memory_mb": 1024.0, "sim_realtime_factor": 10.0}
@@ -79,15 +84,28 @@ def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]
                         AgentConfig(seed=0))
     obs = sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
     agent.reset(GoalParser(shared_encoder()).parse(ep.goal))
-    t: dict[str, list[float]] = {k: [] for k in ("graph", "local", "explore", "pano", "step")}
+    t: dict[str, list[float]] = {k: [] for k in ("graph", "local", "explore", "pano",
+                                                  "pano_step", "step")}
     _wrap(agent.builder, "update_rooms", t["graph"])
     _wrap(agent.nav.local, "plan", t["local"])
     _wrap(agent.explorer, "plan", t["explore"])
+    # Panorama-rate work as DESIGN.md section 8 names it: detection fusion and the scene
+    # graph's updates (viewpoints, rooms, objects), summed over each panorama's period.
+    period: list[float] = []
+    _wrap(agent.perception.fusion, "update", period)
+    for name in ("maybe_add_viewpoint", "update_rooms", "update_objects"):
+        _wrap(agent.builder, name, period)
+    started = False
     while sim.t < seconds:
         pano = obs.panorama is not None
+        if pano:
+            if started:
+                t["pano"].append(float(sum(period)))
+            period.clear()
+            started = True
         t0 = time.perf_counter()
         cmd = agent.act(obs)
-        (t["pano"] if pano else t["step"]).append((time.perf_counter() - t0) * 1000)
+        (t["pano_step"] if pano else t["step"]).append((time.perf_counter() - t0) * 1000)
         if cmd.stop:
             break
         obs = sim.step(cmd)
@@ -135,6 +153,7 @@ def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
     out: dict[str, Any] = {
         "agent_step_ms": _stats(apt["agent"]),
         "panorama_update_ms": _stats(apt["pano"]),
+        "panorama_step_ms": _stats(apt["pano_step"]),
         "map_update_ms": _stats(apt["map"]),
         "fusion_update_ms": _stats(apt["fusion"]),
         "graph_update_ms": _stats(apt["graph"]),
@@ -145,6 +164,7 @@ def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
         "sim_realtime_factor": round(factor, 1),
         "building": {"agent_step_ms": _stats(bld["agent"]),
                      "panorama_update_ms": _stats(bld["pano"]),
+                     "panorama_step_ms": _stats(bld["pano_step"]),
                      "graph_update_ms": _stats(bld["graph"])},
         "scenario": {"apartment": "demo apartment (seed 11, 7 rooms), its hard episode",
                      "building": "40-room building (seed 5), a hard episode",
