@@ -100,7 +100,7 @@ def _check_run(path: Path, record: dict[str, Any], resume: bool) -> None:
         if old.get(key) != record.get(key):
             raise SysNavInputError(f"--resume: {key} differ from the run in {path.parent} "
                                    f"({old.get(key)} vs {record.get(key)})")
-    code = record.get("code", {})
+    code = record["code"]
     if old.get("code") != code or code.get("git_dirty"):
         # Other code (or code that cannot be told apart: uncommitted changes) may finish a
         # run, say after a fix to a crash, but its results are then not all of one commit;

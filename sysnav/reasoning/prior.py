@@ -68,6 +68,8 @@ class PriorReasoner:
                                    [_ROOM_PROMPTS.get(t, V.phrase(t)) for t in self.room_types])
         vocab = self._objects(list(V.OBJECTS))
         self._base = (vocab @ self._room_emb.T).mean(axis=0)
+        # Calibrated affinity of every vocabulary object to every room type.
+        self._affinity = vocab @ self._room_emb.T - self._base
         self._room_words = self.encoder.encode([V.phrase(t) for t in self.room_types])
         self._unknown: dict[tuple, float] = {}
 
@@ -133,13 +135,12 @@ class PriorReasoner:
         left out), every type counted alike."""
         key = (goal.category, tuple((c.kind, c.value) for c in goal.constraints))
         if key not in self._unknown:
-            cats = [c for c in V.OBJECTS if c != goal.category]
-            aff = self._objects(cats) @ self._room_emb.T - self._base
             vals = []
             for k, rtype in enumerate(self.room_types):
-                objs = [ObjectInfo(f"typical_{n}", cats[i], 1.0, (0.0, 0.0, 0.0),
-                                   (0.0, 0.0, 0.0))
-                        for n, i in enumerate(np.argsort(-aff[:, k])[:4])]
+                likeliest = [V.OBJECTS[i] for i in np.argsort(-self._affinity[:, k])
+                             if V.OBJECTS[i] != goal.category][:4]
+                objs = [ObjectInfo(f"typical_{n}", c, 1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+                        for n, c in enumerate(likeliest)]
                 vals.append(self._context_relevance(
                     RoomInfo(f"typical_{rtype}", rtype, 0.5, objs), goal))
             self._unknown[key] = float(np.mean(vals))
