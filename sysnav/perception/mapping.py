@@ -104,13 +104,15 @@ class OccupancyMap:
         """Fold one registered scan (N x 3, map frame) taken from ``origin`` into the map;
         the disc of ``footprint_radius`` under the robot is known free."""
         c = self.config
-        if len(points) == 0:
-            return
-        pts = np.asarray(points, dtype=np.float32)
+        pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
         origin = np.asarray(origin, dtype=np.float32)
         near = np.linalg.norm(pts[:, :2] - origin[:2], axis=1) <= c.carve_range + 2.0
         pts = pts[near]
         if len(pts) == 0:
+            if self.grid is None:
+                # A first view can be empty (a depth camera facing a wall nearer than its
+                # minimum range); the map starts anyway, so that what reads it has a grid.
+                self._ensure(origin[:2], origin[:2])
             return
         self._ensure(np.minimum(pts[:, :2].min(0), origin[:2]),
                      np.maximum(pts[:, :2].max(0), origin[:2]))
@@ -165,7 +167,9 @@ class OccupancyMap:
             z = pts[floor, 2]
             cur = self.ground[fr, fc]
             self.ground[fr, fc] = np.where(np.isnan(cur), z, np.minimum(cur, z))
-        high = rel_z > c.band_low
+        # Capped as the camera's heights are: a scan that reaches the ceiling (a depth camera
+        # looking up, a LiDAR mounted upright) would make every cell under it a wall.
+        high = (rel_z > c.band_low) & (rel_z <= c.height_cap)
         if high.any():
             tr, tc = g.to_index(pts[high, :2])
             np.maximum.at(self.top, (tr, tc), rel_z[high])
