@@ -39,6 +39,9 @@ class Embodiment:
     discrete: bool = False
     forward_step: float = 0.25
     turn_step: float = math.radians(30)
+    # Nearer than this the camera's depth reads nothing (the Habitat profile's 0.5 m): the
+    # robot stops no nearer to an object than this, or it cannot see it to confirm it.
+    camera_min_range: float = 0.0
 
     @property
     def holonomic(self) -> bool:
@@ -72,7 +75,7 @@ EMBODIMENTS: dict[str, Embodiment] = {
     "habitat": Embodiment("habitat", radius=0.18, height=0.88, max_vx=0.25, max_vx_back=0.0,
                           max_vy=0.0, max_wz=math.radians(30), acc_lin=100.0, acc_ang=100.0,
                           step_height=0.02, lidar_height=0.88, camera_height=0.88,
-                          discrete=True),
+                          discrete=True, camera_min_range=0.5),
 }
 
 

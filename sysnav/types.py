@@ -6,6 +6,7 @@ driver can produce and consume them without importing each other.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -31,7 +32,10 @@ class Panorama:
     """An equirectangular 360 degree image (W = 2H), see DESIGN.md section 2 for the pixel angles.
 
     ``instance`` is the rendered instance-id channel; only the simulated detector may read it, so
-    it travels here for that consumer alone and is ``None`` on a real robot.
+    it travels here for that consumer alone and is ``None`` on a real robot. ``fov`` is the
+    horizontal span, centred on the heading, that holds pixels: less than a full turn for a
+    pinhole frame resampled onto the panorama grid (``sysnav.perception.pinhole``), where the
+    rest is empty.
     """
 
     rgb: np.ndarray
@@ -39,6 +43,7 @@ class Panorama:
     pose: Pose
     instance: np.ndarray | None = None
     image_id: str = ""
+    fov: float = 2 * math.pi
 
 
 @dataclass

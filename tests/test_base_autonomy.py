@@ -10,6 +10,7 @@ from sysnav.control.local_planner import LocalPlan, LocalPlanner
 from sysnav.control.motion import speed_scale
 from sysnav.embodiments import get_embodiment
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.pinhole import pinhole_points
 from sysnav.sim.generator import generate_world
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Room, Wall, World, WorldObject
@@ -30,8 +31,9 @@ def drive(sim: Simulator, nav: BaseAutonomy, occ: OccupancyMap, goal, limit: flo
     commands = []
     while sim.t < limit:
         origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + body.lidar_height])
-        occ.update(obs.lidar, origin, obs.pose.z, body.radius)
-        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+        scan = obs.lidar if obs.rgbd is None else pinhole_points(obs.rgbd)
+        occ.update(scan, origin, obs.pose.z, body.radius)
+        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, scan)
         if nav.status != "moving":
             break
         commands.append(cmd)

@@ -10,6 +10,7 @@ query) and the in-room explorer hands the next coverage viewpoint to the base au
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,6 +19,7 @@ import numpy as np
 from scipy import ndimage
 
 from sysnav.control.base_autonomy import BaseAutonomy
+from sysnav.control.motion import as_discrete
 from sysnav.embodiments import Embodiment
 from sysnav.perception.detector import Detector
 from sysnav.perception.pipeline import Perception
@@ -83,6 +85,8 @@ class SysNavAgent:
         self._closest = (np.inf, 0.0)
         self._confirm_from: tuple[int, float] | None = None
         self._panoramas = 0
+        self._spin = -1
+        self._spun_at: np.ndarray | None = None
         self.stop_reason: str | None = None
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
@@ -108,7 +112,20 @@ class SysNavAgent:
 
     def _update_seen(self, obs: Observation) -> None:
         occ = self.perception.map
-        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y), self.config.d_cover, 180))
+        pano = self.perception.panorama
+        if occ.grid is None:
+            return
+        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y), self.config.d_cover, 180,
+                                     pano.pose.yaw, pano.fov))
+
+    def _look_around_turns(self) -> int:
+        """Turns that show a camera narrower than a full turn the rest of the way round (0
+        with a panorama): a Habitat agent looks round where it starts and at each coverage
+        viewpoint, where a panorama robot sees everything at once."""
+        pano = self.perception.panorama
+        if pano is None or pano.fov >= 2 * math.pi - 1e-9:
+            return 0
+        return int(math.ceil((2 * math.pi - pano.fov) / self.body.turn_step))
 
     def _type_rooms(self) -> None:
         g = self.builder.graph
@@ -146,7 +163,7 @@ class SysNavAgent:
 
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()
-        cmd = self._act(obs)
+        cmd = as_discrete(self._act(obs), self.body)
         self.log.step_ms.append((time.perf_counter() - t0) * 1000)
         return cmd
 
@@ -160,8 +177,10 @@ class SysNavAgent:
         if upd.panorama:
             self._panoramas += 1
             tp = time.perf_counter()
-            self.builder.maybe_add_viewpoint(obs.pose, obs.panorama, occ)
+            self.builder.maybe_add_viewpoint(obs.pose, self.perception.panorama, occ)
             self._update_seen(obs)
+            if self._spin < 0:
+                self._spin = self._look_around_turns()
             self.log.panorama_ms.append((time.perf_counter() - tp) * 1000)
         if obs.t - self._graph_at >= self.config.graph_period:
             self._graph_at = obs.t
@@ -219,8 +238,9 @@ class SysNavAgent:
             return self._confirm(obs, node)
         if self._approach_goal is None or obs.t - self._plan_at >= self.config.plan_period:
             self._plan_at = obs.t
+            near = self.body.camera_min_range
             goal = approach_pose(occ.grid, occ.free(), occ.occupied(), node, here,
-                                 self.body.radius, occ.top)
+                                 self.body.radius, occ.top, min_gap=near)
             self._approach_final = goal is not None
             if goal is None:
                 # Seen from afar, the floor round the object is not mapped yet: head for
@@ -228,7 +248,8 @@ class SysNavAgent:
                 seen = [g.viewpoints[v].position[:2] for v, o in g.viewpoint_objects
                         if o == node.id and v in g.viewpoints]
                 goal = closer_pose(occ.grid, occ.free(), occ.occupied(), node, here,
-                                   self.body.radius, occ.top, np.array(seen).reshape(-1, 2))
+                                   self.body.radius, occ.top, np.array(seen).reshape(-1, 2),
+                                   near)
                 if goal is None or np.linalg.norm(goal - here) < 0.5:
                     return self._put_off(obs, node, "no approach pose")
             self._approach_goal = goal
@@ -239,7 +260,7 @@ class SysNavAgent:
             self._closest = (gap, obs.t)
         elif obs.t - self._closest[1] > self.config.approach_patience:
             return self._put_off(obs, node, "no progress")
-        cmd = self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+        cmd = self.nav.step(obs.pose, occ, obs.t, obs.bumped, self.perception.scan)
         if self.nav.status == "reached" and not self._approach_final:
             self._plan_at = -1e9
             return Command()
@@ -258,7 +279,7 @@ class SysNavAgent:
         are fused per instance); a false detection on a bare wall is not detected again."""
         if self._confirm_from is None:
             self._confirm_from = (self._panoramas, obs.t)
-            return Command()
+            return self._hold(obs, node)
         start_views, start_t = self._confirm_from
         inst = self.perception.fusion.instances.get(node.id)
         if inst is not None and inst.category != self.goal.category:
@@ -266,12 +287,22 @@ class SysNavAgent:
         if inst is None or inst.last_seen < start_t:
             if self._panoramas - start_views < self.config.confirm_views and \
                     obs.t - start_t < 3.0 * self.config.confirm_views:
-                return Command()
+                return self._hold(obs, node)
             return self._reject(obs, node, "not seen again close up")
         self._confirm_from = None
         self.stop_reason = "stopped"
         self._event(obs.t, f"stop at {node.id}")
         return Command.halt()
+
+    def _hold(self, obs: Observation, node: ObjectNode) -> Command:
+        """Stand still; a robot that cannot (Habitat's actions all move) turns toward the
+        object instead, so that its narrow camera keeps it in view."""
+        if not self.body.discrete:
+            return Command()
+        p = obs.pose
+        bearing = math.remainder(math.atan2(node.center[1] - p.y, node.center[0] - p.x) - p.yaw,
+                                 2 * math.pi)
+        return Command(wz=-1.0 if bearing < 0 else 1.0)
 
     def _put_off(self, obs: Observation, node: ObjectNode, why: str) -> Command:
         """A candidate the robot found no way to, or got stuck on the way to, is tried again
@@ -296,9 +327,19 @@ class SysNavAgent:
 
     def _explore(self, obs: Observation, here: np.ndarray) -> Command:
         occ = self.perception.map
+        if self._spin > 0:
+            self._spin -= 1
+            return Command(wz=self.body.max_wz)
         need_plan = obs.t - self._plan_at >= self.config.plan_period or \
             self.nav.status in ("reached", "stuck", "unreachable", "idle")
         if need_plan and occ.grid is not None:
+            if self.nav.status == "reached" and self.nav.waypoint is not None and (
+                    self._spun_at is None or
+                    not np.array_equal(self._spun_at, self.nav.waypoint)):
+                self._spun_at = self.nav.waypoint
+                self._spin = self._look_around_turns()
+                if self._spin > 0:
+                    return self._explore(obs, here)
             if self.nav.status == "reached":
                 self._credit_view()
             if self.nav.status in ("stuck", "unreachable") and self.nav.waypoint is not None:
@@ -319,7 +360,7 @@ class SysNavAgent:
                 self._event(obs.t, "nothing left to explore")
                 return Command.halt()
             self.nav.set_waypoint(waypoint)
-        return self.nav.step(obs.pose, occ, obs.t, obs.bumped, obs.lidar)
+        return self.nav.step(obs.pose, occ, obs.t, obs.bumped, self.perception.scan)
 
     def _credit_view(self) -> None:
         """The coverage viewpoint just reached counts as having seen what the explorer

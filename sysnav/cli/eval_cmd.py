@@ -41,8 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--agent", default="sysnav", choices=list(AGENTS))
     p.add_argument("--reasoner", default="prior", choices=list(REASONERS))
     p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
-    p.add_argument("--embodiment", default="wheeled",
-                   choices=[k for k in EMBODIMENTS if k != "habitat"])
+    p.add_argument("--embodiment", default=None, choices=list(EMBODIMENTS),
+                   help="default: the suite's, else wheeled; habitat is the Habitat profile "
+                        "(discrete actions, pinhole RGB-D alone)")
     p.add_argument("--room-vocabulary", choices=["home", "building", "any"], default=None,
                    help="room types the offline reasoner names (default: the suite's, else any)")
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
@@ -165,15 +166,15 @@ def _eval(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"suite {suite.key}: {suite.description}", file=sys.stderr)
         path = materialise(suite)
-        source, vocabulary = suite.key, suite.room_vocabulary
+        source, vocabulary, body = suite.key, suite.room_vocabulary, suite.embodiment
     else:
         path = Path(args.episodes)
-        source, vocabulary = str(path.resolve()), "any"
+        source, vocabulary, body = str(path.resolve()), "any", "wheeled"
     episodes = load_episodes(path)
     if args.limit:
         episodes = episodes[:args.limit]
     out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{args.agent}")
-    settings = EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment,
+    settings = EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment or body,
                             args.room_vocabulary or vocabulary, not args.no_early_stop,
                             args.seed, not args.no_pictures, args.vlm_base_url, args.vlm_model)
     if args.reasoner == "vlm":

@@ -31,8 +31,8 @@ def _start(text: str) -> tuple[float, float, float]:
 
 def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
     from sysnav.embodiments import EMBODIMENTS
-    p.add_argument("--embodiment", default="wheeled",
-                   choices=[k for k in EMBODIMENTS if k != "habitat"])
+    p.add_argument("--embodiment", default="wheeled", choices=list(EMBODIMENTS),
+                   help="habitat: the Habitat profile (discrete actions, pinhole RGB-D alone)")
     p.add_argument("--reasoner", default="prior", choices=["prior", "vlm", "oracle"])
     p.add_argument("--detector", default="realistic", choices=["ideal", "realistic", "hard"])
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")

@@ -60,11 +60,26 @@ class DiscreteAdapter:
     def __init__(self, body: Embodiment) -> None:
         self.body = body
 
-    def command(self, target: np.ndarray, scale: float, final: bool) -> Command:
+    def command(self, target: np.ndarray, scale: float, final: bool, align: float = 0.5
+                ) -> Command:
+        """``align`` is the continuous modules' (a discrete body always turns in place, by
+        its own fixed step, until the target is within half a step of its heading)."""
         angle = math.atan2(target[1], target[0])
         if abs(angle) > self.body.turn_step / 2:
             return Command(action=DiscreteAction.LEFT if angle > 0 else DiscreteAction.RIGHT)
         return Command(action=DiscreteAction.FORWARD)
+
+
+def as_discrete(cmd: Command, body: Embodiment) -> Command:
+    """A command in the body's own terms: for a discrete body, the action nearest a velocity
+    command: a step for a straight move forward, else a turn its way. Habitat has neither
+    "wait" nor "back up": a robot told to hold still or to back off turns left, which at least
+    shows it more of the room."""
+    if not body.discrete or cmd.stop or cmd.action is not None:
+        return cmd
+    if cmd.vx > 1e-6 and abs(cmd.wz) < 1e-6:
+        return Command(action=DiscreteAction.FORWARD)
+    return Command(action=DiscreteAction.RIGHT if cmd.wz < 0 else DiscreteAction.LEFT)
 
 
 def motion_module(body: Embodiment) -> MotionModule | DiscreteAdapter:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from sysnav.errors import SysNavInputError
@@ -37,6 +37,7 @@ class Suite:
     difficulties: tuple[str, ...] = DIFFICULTIES
     room_vocabulary: str = "home"
     embodiment: str = "wheeled"
+    time_limit_s: float | None = None
 
     @property
     def key(self) -> str:
@@ -54,6 +55,12 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
           "apartment", 50, 66000, 100, 67, kinds=("attribute", "relation", "room")),
     Suite("building", 1, "plain goals in 10 corridor buildings of 20 to 60 rooms",
           "building", 10, 68000, 50, 69, room_vocabulary="building"),
+    # Habitat's ObjectNav setting (DESIGN.md section 6): its six categories, its agent
+    # (discrete actions, one pinhole RGB-D camera, no LiDAR) and its 500-step limit, which
+    # at the profile's one step a second is 500 s.
+    Suite("habitat-profile", 1, "HM3D's six categories with Habitat's agent: discrete "
+          "actions, pinhole RGB-D, 500 steps", "apartment", 25, 70000, 50, 71,
+          HM3D_CATEGORIES, embodiment="habitat", time_limit_s=500.0),
 ]}
 
 
@@ -91,6 +98,8 @@ def materialise(suite: Suite, root: Path | None = None) -> Path:
     eps = EpisodeMaker(suite.embodiment).make(worlds, suite.episodes, suite.episode_seed,
                                               suite.difficulties, suite.kinds, suite.name,
                                               suite.categories, balanced=True)
+    if suite.time_limit_s is not None:
+        eps = [replace(ep, time_limit_s=suite.time_limit_s) for ep in eps]
     save_episodes(eps, tmp / "episodes.json")
     (tmp / "suite.json").write_text(json.dumps(asdict(suite), indent=1) + "\n")
     folder.parent.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,8 @@
 
 Every agent (SysNav and the baselines) runs the same pipeline, as the paper's comparison does:
 the map takes each scan; at panorama rate the detector runs on the panorama and the masks are
-fused with the last second of registered scans.
+fused with the last second of registered scans. In the Habitat profile the pinhole RGB-D frame
+is both, a partial panorama and a pseudo-scan (``sysnav.perception.pinhole``), every step.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from sysnav.perception.detector import Detector, prompt_list
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.map_depth import map_depth_points
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.pinhole import pinhole_panorama, pinhole_points
 from sysnav.perception.projection import panorama_points
-from sysnav.types import Detection, Observation
+from sysnav.types import Detection, Observation, Panorama
 
 
 @dataclass
@@ -47,18 +49,29 @@ class Perception:
         self.map = OccupancyMap(map_config or MapConfig.for_body(body), seed=seed)
         self.fusion = InstanceFusion(fusion_config)
         self.scans: deque[np.ndarray] = deque(maxlen=scan_memory)
+        self.scan = np.zeros((0, 3), dtype=np.float32)
+        self.panorama: Panorama | None = None
         self.timings = PerceptionTimings()
 
     def update(self, obs: Observation) -> PerceptionUpdate:
+        """Fold one observation in. Without a LiDAR and a panorama (the Habitat profile) the
+        pinhole RGB-D frame stands in for both (``sysnav.perception.pinhole``); ``scan`` is
+        the scan this step used, for the base autonomy."""
         t0 = time.perf_counter()
-        origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + self.body.lidar_height])
-        self.map.update(obs.lidar, origin, obs.pose.z, footprint_radius=self.body.radius)
-        self.scans.append(obs.lidar)
+        self.scan, pano, origin = obs.lidar, obs.panorama, np.array(
+            [obs.pose.x, obs.pose.y, obs.pose.z + self.body.lidar_height])
+        if obs.rgbd is not None and not len(obs.lidar):
+            self.scan = pinhole_points(obs.rgbd)
+            origin = np.array([obs.rgbd.pose.x, obs.rgbd.pose.y, obs.rgbd.pose.z])
+        if obs.rgbd is not None and pano is None:
+            pano = pinhole_panorama(obs.rgbd)
+        self.map.update(self.scan, origin, obs.pose.z, footprint_radius=self.body.radius)
+        self.scans.append(self.scan)
         self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
         out = PerceptionUpdate()
-        pano = obs.panorama
         if pano is None:
             return out
+        self.panorama = pano
         self.map.update_heights(panorama_points(pano.depth, pano.pose), obs.pose.z)
         t1 = time.perf_counter()
         dets = self.detector.detect(pano.rgb, self.prompts, pano.image_id, pano.instance,

@@ -163,13 +163,14 @@ def sight_map(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.nd
 
 def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
                   robot: np.ndarray, radius: float, top: np.ndarray | None = None,
-                  detour: float = DETOUR_WEIGHT, need_sight: bool = True
-                  ) -> np.ndarray | None:
+                  detour: float = DETOUR_WEIGHT, need_sight: bool = True,
+                  min_gap: float = 0.0) -> np.ndarray | None:
     """A free cell within ``REACH`` of the object's box footprint, with clearance for the
     robot and line of sight to the box centre (``sight_map``; ``top``: the map's observed
     top height per cell): the one nearest the box, with a small charge (``detour`` per
     metre) for distance from the robot. None when no such cell is mapped (``need_sight``
-    off: any cell within reach will do).
+    off: any cell within reach will do). ``min_gap``: no nearer to the box than this (a
+    camera's minimum range).
 
     Nearest the box rather than nearest the robot, because the box is an estimate: a chair
     half hidden behind a desk is fused 0.3 m off, and a pose at the far edge of reach then
@@ -187,7 +188,7 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
     gap = box_gap(node, xy)
     see = sight_map(grid, free, occupied, top, node)
     for margin in APPROACH_MARGINS:
-        ok = (gap <= REACH) & (room > margin)
+        ok = (gap <= REACH) & (gap >= min_gap) & (room > margin)
         if not ok.any():
             continue
         pts = xy[ok]
@@ -204,7 +205,8 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
 
 def closer_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: ObjectNode,
                 robot: np.ndarray, radius: float, top: np.ndarray | None = None,
-                seen_from: np.ndarray | None = None) -> np.ndarray | None:
+                seen_from: np.ndarray | None = None, min_gap: float = 0.0
+                ) -> np.ndarray | None:
     """Where to go when no approach pose is mapped yet (the object was seen from afar, or
     over a wall): a cell of the approach ring that is not known to be blocked, unknown ones
     included, chosen mostly by nearness to the robot, in sight of the object if any is.
@@ -225,4 +227,4 @@ def closer_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: Ob
         side[rows, cols] = nearer.any(axis=1).reshape(rr.shape)
         open_ &= side
     return approach_pose(grid, open_, occupied, node, robot, radius, top, detour=1.0,
-                         need_sight=False)
+                         need_sight=False, min_gap=min_gap)

@@ -35,19 +35,26 @@ class SceneConfig:
     rooms: RoomConfig = RoomConfig()
 
 
-def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, rays: int
-                  ) -> np.ndarray:
-    """Flat indices of the map cells within ``d_cover`` in line of sight of ``xy``."""
-    return coverage_cells(occ.grid, occ.occupied(), xy, d_cover, rays)
+def coverage_mask(occ: OccupancyMap, xy: tuple[float, float], d_cover: float, rays: int,
+                  heading: float = 0.0, fov: float = 2 * math.pi) -> np.ndarray:
+    """Flat indices of the map cells within ``d_cover`` in line of sight of ``xy`` (and within
+    ``fov`` of ``heading``)."""
+    return coverage_cells(occ.grid, occ.occupied(), xy, d_cover, rays, heading, fov)
 
 
 def coverage_cells(g: GridSpec, occupied: np.ndarray, xy: tuple[float, float], d_cover: float,
-                   rays: int) -> np.ndarray:
+                   rays: int, heading: float = 0.0, fov: float = 2 * math.pi) -> np.ndarray:
     """Flat indices of the cells of ``g`` within ``d_cover`` of ``xy`` that no occupied cell
-    hides (rays marched outward; a ray stops after its first occupied cell)."""
+    hides (rays marched outward; a ray stops after its first occupied cell). A camera
+    narrower than a full turn (``fov``) sees the sector round ``heading`` only, with rays as
+    dense as a full turn's."""
     step = g.resolution * 0.7
     ts = np.arange(0.0, d_cover, step)
-    ang = np.linspace(-math.pi, math.pi, rays, endpoint=False)
+    if fov >= 2 * math.pi - 1e-9:
+        ang = np.linspace(-math.pi, math.pi, rays, endpoint=False)
+    else:
+        n = max(2, int(math.ceil(rays * fov / (2 * math.pi))))
+        ang = heading + np.linspace(-fov / 2, fov / 2, n)
     x = xy[0] + np.cos(ang)[:, None] * ts[None, :]
     y = xy[1] + np.sin(ang)[:, None] * ts[None, :]
     r, c = g.to_index(np.stack([x, y], axis=-1))
@@ -254,7 +261,8 @@ class SceneGraphBuilder:
         if panorama is None or occ.grid is None:
             return None
         self._sync_grid(occ)
-        cov = coverage_mask(occ, (pose.x, pose.y), self.config.d_cover, self.config.rays)
+        cov = coverage_mask(occ, (pose.x, pose.y), self.config.d_cover, self.config.rays,
+                            panorama.pose.yaw, panorama.fov)
         novel = np.setdiff1d(cov, self.covered, assume_unique=True)
         cell = occ.grid.resolution ** 2
         if novel.size * cell <= max(self.config.epsilon, self.config.novel_ratio * cov.size * cell):

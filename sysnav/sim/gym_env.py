@@ -3,7 +3,8 @@
 Observation (a ``Dict``):
 
 - ``pose``: Box(4) float32, the state estimate x, y, z (m), yaw (rad).
-- ``lidar``: Box(max_points, 3) float32, the registered scan in the map frame, zero-padded.
+- ``lidar``: Box(max_points, 3) float32, the registered scan in the map frame, zero-padded
+  (not in the Habitat profile, which has no LiDAR).
 - ``lidar_count``: Box(1) int32, how many rows of ``lidar`` are real points.
 - ``panorama_rgb`` / ``panorama_depth`` (continuous profile): the last 360 degree image
   (H x W x 3 uint8; H x W float32 range in metres, 0 for no hit); refreshed at the
@@ -52,13 +53,14 @@ class SysNavEnv(gym.Env):
         self.time_limit_s = time_limit_s
         self.scorer = EpisodeScorer(self.scene, self.sim.body, target_ids)
         cfg = self.sim.config
-        n = cfg.lidar.points
         obs: dict[str, spaces.Space] = {
             "pose": spaces.Box(-np.inf, np.inf, (4,), np.float32),
-            "lidar": spaces.Box(-np.inf, np.inf, (n, 3), np.float32),
-            "lidar_count": spaces.Box(0, n, (1,), np.int32),
             "bumped": spaces.Discrete(2),
         }
+        if cfg.lidar is not None:
+            n = cfg.lidar.points
+            obs["lidar"] = spaces.Box(-np.inf, np.inf, (n, 3), np.float32)
+            obs["lidar_count"] = spaces.Box(0, n, (1,), np.int32)
         if cfg.panorama is not None:
             h, w = cfg.panorama.height, cfg.panorama.width
             obs["panorama_rgb"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
@@ -80,14 +82,15 @@ class SysNavEnv(gym.Env):
         self._dist = 0.0
 
     def _convert(self, o: Observation) -> dict[str, Any]:
-        n = self.sim.config.lidar.points
-        lidar = np.zeros((n, 3), dtype=np.float32)
-        k = min(n, len(o.lidar))
-        lidar[:k] = o.lidar[:k]
         out: dict[str, Any] = {
             "pose": np.array([o.pose.x, o.pose.y, o.pose.z, o.pose.yaw], dtype=np.float32),
-            "lidar": lidar, "lidar_count": np.array([k], dtype=np.int32),
             "bumped": int(o.bumped)}
+        if self.sim.config.lidar is not None:
+            n = self.sim.config.lidar.points
+            lidar = np.zeros((n, 3), dtype=np.float32)
+            k = min(n, len(o.lidar))
+            lidar[:k] = o.lidar[:k]
+            out["lidar"], out["lidar_count"] = lidar, np.array([k], dtype=np.int32)
         if "panorama_rgb" in self.observation_space.spaces:
             if o.panorama is not None:
                 self._last_pano = (np.ascontiguousarray(o.panorama.rgb), o.panorama.depth)

@@ -1,7 +1,8 @@
 """The embedded simulator: one world, one robot, sensors on a clock.
 
 LiDAR every step (10 Hz at the default ``dt``), the panorama at ``panorama_period``, the pinhole
-RGB-D at every step when enabled (the Habitat profile). The simulator keeps the true pose and
+RGB-D at every step when enabled. The Habitat profile has the pinhole camera alone: no LiDAR
+(an empty scan) and no panorama. The simulator keeps the true pose and
 the bookkeeping the scorer needs (path length, collisions, trajectory); observations carry the
 state estimate only.
 """
@@ -26,7 +27,7 @@ from sysnav.types import Command, Observation, Panorama, Pose, RGBDImage
 @dataclass(frozen=True)
 class SimConfig:
     dt: float = 0.1
-    lidar: LidarSpec = field(default_factory=LidarSpec)
+    lidar: LidarSpec | None = field(default_factory=LidarSpec)
     panorama: PanoramaSpec | None = field(default_factory=PanoramaSpec)
     panorama_period: float = 1.0
     rgbd: PinholeSpec | None = None
@@ -35,8 +36,8 @@ class SimConfig:
 
     @staticmethod
     def habitat() -> "SimConfig":
-        """The Habitat ObjectNav profile: pinhole RGB-D every step, no panorama."""
-        return SimConfig(dt=1.0, panorama=None, rgbd=PinholeSpec())
+        """The Habitat ObjectNav profile: pinhole RGB-D every step, no LiDAR, no panorama."""
+        return SimConfig(dt=1.0, lidar=None, panorama=None, rgbd=PinholeSpec())
 
 
 class WorldScene:
@@ -67,7 +68,8 @@ class Simulator:
         self.config = config or (SimConfig.habitat() if self.body.discrete else SimConfig())
         self.seed = seed
         self.kin = Kinematics(self.body, self.scene.collision(self.body))
-        self.lidar = Lidar(self.scene.caster, self.config.lidar, self.body.lidar_inverted)
+        self.lidar = (Lidar(self.scene.caster, self.config.lidar, self.body.lidar_inverted)
+                      if self.config.lidar else None)
         self.panorama_camera = (PanoramaCamera(self.scene.caster, self.config.panorama)
                                 if self.config.panorama else None)
         self.rgbd_camera = (PinholeCamera(self.scene.caster, self.config.rgbd)
@@ -144,8 +146,10 @@ class Simulator:
         p = self.true_pose
         est = self.odometry.estimate(p)
         lidar_origin = np.array([p.x, p.y, p.z + self.body.lidar_height])
-        points = self.lidar.scan(lidar_origin, p.yaw, self.rng)
-        points = self.odometry.to_estimate_frame(p, points)
+        points = np.zeros((0, 3), dtype=np.float32)
+        if self.lidar is not None:
+            points = self.odometry.to_estimate_frame(
+                p, self.lidar.scan(lidar_origin, p.yaw, self.rng))
         cam = np.array([p.x, p.y, p.z + self.body.camera_height])
         pano = None
         if self.panorama_camera is not None and self.t + 1e-9 >= self._next_panorama:

@@ -1,0 +1,154 @@
+"""The Habitat profile end to end: one pinhole RGB-D camera, no LiDAR, discrete actions.
+
+The pinhole frame stands in for the panorama and the scan (``sysnav.perception.pinhole``);
+these tests hold that stand-in to the simulator's own panorama camera and the room's walls,
+and run the SysNav agent in it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from sysnav.agents.frontier import FrontierAgent
+from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.control.motion import as_discrete
+from sysnav.embodiments import get_embodiment
+from sysnav.eval.episodes import Episode, load_episodes
+from sysnav.eval.runner import run_episode
+from sysnav.eval.suites import SUITES, materialise
+from sysnav.grid import GridSpec
+from sysnav.perception.pinhole import pinhole_panorama, pinhole_points
+from sysnav.reasoning.embedding import shared_encoder
+from sysnav.reasoning.goal import GoalParser
+from sysnav.reasoning.prior import PriorReasoner
+from sysnav.scene.builder import coverage_cells
+from sysnav.sim.sensors import PanoramaCamera, PanoramaSpec
+from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.simulator import Simulator, WorldScene
+from sysnav.sim.world import WorldObject
+from sysnav.types import Command, DiscreteAction, Pose
+
+from tests.worlds import box_room
+
+
+def _frame(world, pose: Pose):
+    sim = Simulator(world, "habitat")
+    return sim, sim.reset(pose)
+
+
+def test_the_habitat_profile_senses_with_the_pinhole_camera_alone():
+    sim, obs = _frame(box_room(6.0, 4.0), Pose(2.0, 2.0, 0.0, 0.3))
+    assert len(obs.lidar) == 0 and obs.panorama is None and obs.rgbd is not None
+    assert obs.rgbd.depth.shape == (480, 640)
+
+
+def test_the_partial_panorama_matches_the_panorama_camera_inside_the_view_only():
+    world = box_room(6.0, 4.0)
+    pose = Pose(2.0, 1.7, 0.0, 0.4)
+    sim, obs = _frame(world, pose)
+    part = pinhole_panorama(obs.rgbd)
+    assert math.isclose(part.fov, math.radians(79.0))
+    cam = PanoramaCamera(sim.scene.caster, PanoramaSpec())
+    z = sim.body.camera_height
+    _, depth, tag = cam.capture(np.array([pose.x, pose.y, z]), pose.yaw)
+    filled = part.depth > 0
+    # 79 by 63 degrees of 360 by 180 is 7.7% of the panorama; the 0.5-5 m depth window
+    # leaves a little of it empty.
+    assert 0.06 < filled.mean() < 0.078
+    err = np.abs(part.depth[filled] - depth[filled])
+    assert np.percentile(err, 95) < 0.05
+    assert (part.instance[filled] == tag[filled]).mean() > 0.97
+    h, w = part.depth.shape
+    az = math.pi - 2 * math.pi * (np.nonzero(filled)[1] + 0.5) / w
+    assert np.abs(az).max() <= part.fov / 2 + 2 * math.pi / w
+    assert (part.instance[~filled] == -1).all()
+
+
+def test_the_pseudo_scan_lies_on_the_walls_floor_and_ceiling_in_front_of_the_camera():
+    world = box_room(6.0, 4.0, 2.6, 0.12)
+    pose = Pose(2.0, 2.0, 0.0, 0.0)
+    _, obs = _frame(world, pose)
+    pts = pinhole_points(obs.rgbd).astype(float)
+    assert len(pts) > 1000
+    half = 0.06
+    planes = np.stack([np.abs(pts[:, 0] - (6 - half)), np.abs(pts[:, 1] - half),
+                       np.abs(pts[:, 1] - (4 - half)), np.abs(pts[:, 2]),
+                       np.abs(pts[:, 2] - 2.6)], axis=1)
+    assert np.percentile(planes.min(axis=1), 99) < 0.03
+    assert (pts[:, 0] > pose.x).all()
+
+
+def test_a_narrow_camera_covers_the_sector_it_faces():
+    grid = GridSpec(0.0, 0.0, 0.1, 60, 60)
+    occ = np.zeros(grid.shape, dtype=bool)
+    full = coverage_cells(grid, occ, (3.0, 3.0), 2.5, 360)
+    ahead = coverage_cells(grid, occ, (3.0, 3.0), 2.5, 360, heading=0.0, fov=math.pi / 2)
+    assert set(ahead) < set(full)
+    r, c = np.divmod(ahead, grid.cols)
+    xy = grid.to_world(r, c) - 3.0
+    far = np.linalg.norm(xy, axis=1) > 0.3
+    assert (np.abs(np.arctan2(xy[far, 1], xy[far, 0])) < math.pi / 4 + 0.1).all()
+    assert 0.2 < len(ahead) / len(full) < 0.3
+
+
+def test_velocity_commands_become_habitat_actions():
+    body = get_embodiment("habitat")
+    assert as_discrete(Command(vx=0.2), body).action == DiscreteAction.FORWARD
+    assert as_discrete(Command(wz=-0.3), body).action == DiscreteAction.RIGHT
+    assert as_discrete(Command(), body).action == DiscreteAction.LEFT
+    assert as_discrete(Command.halt(), body).stop
+    wheeled = get_embodiment("wheeled")
+    assert as_discrete(Command(vx=0.2, wz=0.1), wheeled) == Command(vx=0.2, wz=0.1)
+
+
+def _run(agent_cls, goal_text: str, targets: list[str], objects, start, limit: float):
+    world = box_room(8.0, 5.0, objects=objects)
+    body = get_embodiment("habitat")
+    scene = WorldScene(world)
+    agent = agent_cls(body, SimDetector(world, scene.mesh, "ideal", seed=2),
+                      PriorReasoner(rooms="home"), AgentConfig(seed=2))
+    goal = GoalParser(shared_encoder()).parse(goal_text)
+    run = run_episode(scene, Episode("h", "w", start, goal_text, targets, limit), goal, agent,
+                      body, seed=2)
+    return run, agent
+
+
+def test_sysnav_looks_round_and_finds_a_chair_behind_it_with_discrete_actions():
+    chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [chair], (1.5, 2.5, math.pi), 150.0)
+    events = [e for _, e in agent.log.events]
+    assert run.result["success"], (run.result, events)
+    assert run.result["collisions"] == 0
+    assert run.result["steps"] <= 150
+    turned = np.unwrap([p[3] for p in run.sim.trajectory])
+    assert turned.max() - turned.min() > math.radians(150)
+
+
+def test_the_frontier_baseline_runs_the_habitat_profile_too():
+    chair = WorldObject("obj_0", "chair", (6.5, 1.0, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    run, _ = _run(FrontierAgent, "chair", ["obj_0"], [chair], (1.5, 2.5, 0.0), 150.0)
+    assert run.result["stop_reason"] != "error", run.result
+    assert run.result["success"], run.result
+
+
+def test_the_habitat_suite_is_habitat_objectnav(tmp_path):
+    suite = SUITES["habitat-profile"]
+    assert suite.embodiment == "habitat" and suite.time_limit_s == 500.0
+    small = replace(suite, name="tiny-habitat", worlds=2, episodes=4)
+    eps = load_episodes(materialise(small, tmp_path))
+    assert len(eps) == 4 and all(ep.time_limit_s == 500.0 for ep in eps)
+    assert {ep.goal for ep in eps} <= set(suite.categories)
+
+
+def test_a_first_frame_with_no_depth_does_not_stop_the_agent():
+    # Facing the west wall from 0.34 m, inside the camera's 0.5 m minimum depth: the first
+    # frame holds no point, and the map must start all the same.
+    chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [chair], (0.4, 2.5, math.pi), 60.0)
+    assert run.result["stop_reason"] != "error", run.result.get("traceback")
+    assert run.result["success"], run.result
