@@ -152,3 +152,18 @@ def test_a_first_frame_with_no_depth_does_not_stop_the_agent():
     run, agent = _run(SysNavAgent, "chair", ["obj_0"], [chair], (0.4, 2.5, math.pi), 60.0)
     assert run.result["stop_reason"] != "error", run.result.get("traceback")
     assert run.result["success"], run.result
+
+
+def test_a_habitat_viewpoint_keeps_the_camera_view_as_its_image():
+    from sysnav.perception.mapping import MapConfig, OccupancyMap
+    from sysnav.scene.builder import SceneGraphBuilder, decode_image
+
+    sim, obs = _frame(box_room(6.0, 4.0), Pose(2.0, 2.0, 0.0, 0.0))
+    occ = OccupancyMap(MapConfig.for_body(sim.body))
+    occ.update(pinhole_points(obs.rgbd), np.array([2.0, 2.0, sim.body.camera_height]))
+    node = SceneGraphBuilder().maybe_add_viewpoint(obs.pose, pinhole_panorama(obs.rgbd), occ)
+    assert node is not None
+    img = decode_image(node.image)
+    # 79 by 63 degrees: wider than tall, and no black margins round the view.
+    assert 1.1 < img.shape[1] / img.shape[0] < 1.6
+    assert img.mean(axis=2)[:, :3].mean() > 20 and img.mean(axis=2)[:, -3:].mean() > 20

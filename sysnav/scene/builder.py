@@ -110,13 +110,25 @@ def _coarsen(occ: OccupancyMap, resolution: float
 
 
 def encode_panorama(rgb: np.ndarray, width: int) -> bytes:
+    """JPEG, ``width`` wide, the aspect kept (a panorama's 2:1 gives ``width // 2`` rows)."""
     from PIL import Image
 
     img = Image.fromarray(np.ascontiguousarray(rgb))
-    img = img.resize((width, width // 2))
+    img = img.resize((width, max(1, int(round(width * rgb.shape[0] / rgb.shape[1])))))
     buf = io.BytesIO()
     img.save(buf, format="JPEG", quality=80)
     return buf.getvalue()
+
+
+def _filled(panorama: Panorama) -> np.ndarray:
+    """The part of the image that holds pixels: all of a panorama, the camera's view of a
+    pinhole frame on the panorama grid (the VLM is shown that, not a mostly black image)."""
+    if panorama.fov >= 2 * math.pi - 1e-9:
+        return panorama.rgb
+    rows, cols = np.nonzero(panorama.rgb.any(axis=2) | (panorama.depth > 0))
+    if not len(rows):
+        return panorama.rgb
+    return panorama.rgb[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
 
 
 def decode_image(data: bytes) -> np.ndarray:
@@ -271,7 +283,7 @@ class SceneGraphBuilder:
         self._next_vp += 1
         node = ViewpointNode(vid, (pose.x, pose.y, panorama.pose.z), cov,
                              self.room_at((pose.x, pose.y)),
-                             encode_panorama(panorama.rgb, self.config.image_width),
+                             encode_panorama(_filled(panorama), self.config.image_width),
                              panorama.image_id)
         self.graph.viewpoints[vid] = node
         self.covered = np.union1d(self.covered, cov)
