@@ -167,3 +167,18 @@ def test_a_habitat_viewpoint_keeps_the_camera_view_as_its_image():
     # 79 by 63 degrees: wider than tall, and no black margins round the view.
     assert 1.1 < img.shape[1] / img.shape[0] < 1.6
     assert img.mean(axis=2)[:, :3].mean() > 20 and img.mean(axis=2)[:, -3:].mean() > 20
+
+
+def test_a_bump_into_what_the_camera_cannot_see_is_mapped_and_driven_round():
+    # A low crate 0.3 m ahead: nearer than the depth camera's 0.5 m and below its view, so
+    # only the bump tells the robot it is there.
+    crate = WorldObject("obj_1", "box", (1.55, 2.5, 0.1), (0.2, 0.8, 0.2), 0.0, "brown", {},
+                        "room_0")
+    chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
+                        "room_0")
+    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [crate, chair], (1.1, 2.5, 0.0), 120.0)
+    assert run.result["success"], (run.result, agent.log.events)
+    assert 1 <= run.result["collisions"] <= 3, run.result
+    occ = agent.perception.map
+    r, c = occ.grid.to_index(np.column_stack([np.linspace(1.28, 1.65, 8), np.full(8, 2.5)]))
+    assert occ.blocked(agent.body)[r, c].any()

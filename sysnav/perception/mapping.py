@@ -202,6 +202,21 @@ class OccupancyMap:
         inside = g.contains(r, c)
         np.maximum.at(self.top, (r[inside], c[inside]), rel_z[keep][inside])
 
+    def mark_contact(self, xy: np.ndarray) -> None:
+        """Cells (N x 2 points) the robot ran into: blocked for every body from now on, as a
+        step too high to climb (steps are never carved away). A robot whose only sensor is a
+        depth camera does not see an obstacle nearer than its minimum range, nor one below
+        its view; the bump is its only evidence."""
+        if self.grid is None or not len(xy):
+            return
+        g = self.grid
+        r, c = g.to_index(np.asarray(xy, dtype=float))
+        ok = g.contains(r, c)
+        r, c = r[ok], c[ok]
+        self.step[r, c] = np.maximum(self.step[r, c], self.config.band_high)
+        self.step_peak[r, c] = np.maximum(self.step_peak[r, c], self.config.band_high)
+        self.version += 1
+
     def occupied(self, region: tuple[slice, slice] | None = None) -> np.ndarray:
         """Occupied cells, of ``region`` only when given (cheaper than slicing the whole)."""
         lo = self.logodds if region is None else self.logodds[region]

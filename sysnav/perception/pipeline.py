@@ -8,6 +8,7 @@ is both, a partial panorama and a pseudo-scan (``sysnav.perception.pinhole``), e
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from sysnav.perception.map_depth import map_depth_points
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pinhole import pinhole_panorama, pinhole_points
 from sysnav.perception.projection import panorama_points
-from sysnav.types import Detection, Observation, Panorama
+from sysnav.types import Detection, Observation, Panorama, Pose
 
 
 @dataclass
@@ -36,6 +37,15 @@ class PerceptionUpdate:
     panorama: bool = False
     detections: list[Detection] = field(default_factory=list)
     changed: list[str] = field(default_factory=list)
+
+
+def contact_points(pose: Pose, radius: float, resolution: float) -> np.ndarray:
+    """Points across the robot's front, just beyond its radius: where a forward step that
+    bumped met something."""
+    ahead = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+    side = np.array([-ahead[1], ahead[0]])
+    s = np.arange(-0.8 * radius, 0.8 * radius + 1e-9, resolution / 2)
+    return pose.xy + ahead * (radius + resolution) + s[:, None] * side
 
 
 class Perception:
@@ -66,6 +76,9 @@ class Perception:
         if obs.rgbd is not None and pano is None:
             pano = pinhole_panorama(obs.rgbd)
         self.map.update(self.scan, origin, obs.pose.z, footprint_radius=self.body.radius)
+        if obs.bumped and not len(obs.lidar):
+            self.map.mark_contact(contact_points(obs.pose, self.body.radius,
+                                                 self.map.config.resolution))
         self.scans.append(self.scan)
         self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
         out = PerceptionUpdate()
