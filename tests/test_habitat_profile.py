@@ -182,3 +182,19 @@ def test_a_bump_into_what_the_camera_cannot_see_is_mapped_and_driven_round():
     occ = agent.perception.map
     r, c = occ.grid.to_index(np.column_stack([np.linspace(1.28, 1.65, 8), np.full(8, 2.5)]))
     assert occ.blocked(agent.body)[r, c].any()
+
+
+def test_a_target_between_two_reachable_headings_gets_a_step_not_endless_turns():
+    from sysnav.control.motion import DiscreteAdapter
+
+    body = get_embodiment("habitat")
+    adapter = DiscreteAdapter(body)
+    left = np.array([math.cos(0.27), math.sin(0.27)])    # 15.5 degrees to the left
+    right = np.array([math.cos(-0.27), math.sin(-0.27)])
+    assert adapter.command(left, 1.0, False).action == DiscreteAction.LEFT
+    # After that turn the target reads 15.5 degrees to the right: undoing the turn would
+    # bring back the first reading, so the robot steps toward it.
+    assert adapter.command(right, 1.0, False).action == DiscreteAction.FORWARD
+    assert adapter.command(right, 1.0, False).action == DiscreteAction.RIGHT
+    far_left = np.array([math.cos(1.2), math.sin(1.2)])
+    assert adapter.command(far_left, 1.0, False).action == DiscreteAction.LEFT

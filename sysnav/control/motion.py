@@ -55,18 +55,30 @@ class MotionModule:
 
 
 class DiscreteAdapter:
-    """Habitat's actions for a robot-frame target: turn toward it, then step forward."""
+    """Habitat's actions for a robot-frame target: turn toward it, then step forward.
+
+    A turn that would undo the last one, toward a target within one turn step, is a step
+    forward instead. The local planner's paths are laid out in the robot's frame, so the
+    target it offers moves with the heading: with the way ahead half-way between two of
+    the headings the turns can reach, the robot turned left and right in place for 400 steps
+    (habitat-profile-0008, frontier baseline)."""
 
     def __init__(self, body: Embodiment) -> None:
         self.body = body
+        self._last_turn: DiscreteAction | None = None
 
     def command(self, target: np.ndarray, scale: float, final: bool, align: float = 0.5
                 ) -> Command:
         """``align`` is the continuous modules' (a discrete body always turns in place, by
         its own fixed step, until the target is within half a step of its heading)."""
         angle = math.atan2(target[1], target[0])
-        if abs(angle) > self.body.turn_step / 2:
-            return Command(action=DiscreteAction.LEFT if angle > 0 else DiscreteAction.RIGHT)
+        turn = DiscreteAction.LEFT if angle > 0 else DiscreteAction.RIGHT
+        undo = self._last_turn is not None and turn != self._last_turn
+        if abs(angle) > self.body.turn_step / 2 and not (
+                undo and abs(angle) <= self.body.turn_step):
+            self._last_turn = turn
+            return Command(action=turn)
+        self._last_turn = None
         return Command(action=DiscreteAction.FORWARD)
 
 
