@@ -355,6 +355,14 @@ class SysNavAgent:
                 self._event(obs.t, "nothing left to explore: retry put-off candidates")
                 self._graph_at = -1e9
                 return Command()
+            if waypoint is None and self._look_around_turns() > 0 and (
+                    self._spun_at is None or np.linalg.norm(self._spun_at - here) > 0.5):
+                # A narrow camera may not have looked behind it here yet: look before
+                # giving up (habitat-profile-0007: "nothing left" 45 s in, the sofa 2 m off).
+                self._spun_at = here
+                self._spin = self._look_around_turns()
+                self._plan_at = -1e9
+                return self._explore(obs, here)
             if waypoint is None:
                 self.stop_reason = "gave_up"
                 self._event(obs.t, "nothing left to explore")
