@@ -39,13 +39,16 @@ class PerceptionUpdate:
     changed: list[str] = field(default_factory=list)
 
 
-def contact_points(pose: Pose, radius: float, resolution: float) -> np.ndarray:
-    """Points across the robot's front, just beyond its radius: where a forward step that
-    bumped met something."""
+def contact_points(pose: Pose, radius: float, step: float, resolution: float) -> np.ndarray:
+    """Points across the robot's front, half a forward ``step`` beyond its radius: a step
+    that bumped met something within that step. Marks nearer than that, inflated by the
+    robot's radius for planning, closed in a robot that had bumped a few ways in a tight
+    corner (habitat-profile-0007, between a coffee table and an armchair), so that it found
+    no way out and gave up."""
     ahead = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
     side = np.array([-ahead[1], ahead[0]])
-    s = np.arange(-0.8 * radius, 0.8 * radius + 1e-9, resolution / 2)
-    return pose.xy + ahead * (radius + resolution) + s[:, None] * side
+    s = np.arange(-0.6 * radius, 0.6 * radius + 1e-9, resolution / 2)
+    return pose.xy + ahead * (radius + step / 2) + s[:, None] * side
 
 
 class Perception:
@@ -78,6 +81,7 @@ class Perception:
         self.map.update(self.scan, origin, obs.pose.z, footprint_radius=self.body.radius)
         if obs.bumped and not len(obs.lidar):
             self.map.mark_contact(contact_points(obs.pose, self.body.radius,
+                                                 self.body.forward_step,
                                                  self.map.config.resolution))
         self.scans.append(self.scan)
         self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
