@@ -45,6 +45,11 @@ class Panorama:
     image_id: str = ""
     fov: float = 2 * math.pi
 
+    @property
+    def partial(self) -> bool:
+        """Less than a full turn holds pixels (a pinhole frame on the panorama grid)."""
+        return self.fov < 2 * math.pi - 1e-9
+
 
 @dataclass
 class RGBDImage:

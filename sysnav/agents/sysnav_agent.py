@@ -123,7 +123,7 @@ class SysNavAgent:
         with a panorama): a Habitat agent looks round where it starts and at each coverage
         viewpoint, where a panorama robot sees everything at once."""
         pano = self.perception.panorama
-        if pano is None or pano.fov >= 2 * math.pi - 1e-9:
+        if pano is None or not pano.partial:
             return 0
         return int(math.ceil((2 * math.pi - pano.fov) / self.body.turn_step))
 

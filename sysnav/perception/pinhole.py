@@ -34,9 +34,9 @@ def focal_length(width: int, hfov: float) -> float:
 
 @lru_cache(maxsize=8)
 def _panorama_lookup(height: int, width: int, hfov: float, pano_height: int
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Flat panorama pixels inside the camera's view, the flat pinhole pixel each one samples,
-    each one's range per unit of axial depth, and the filled azimuth span."""
+    and each one's range per unit of axial depth."""
     pano_width = 2 * pano_height
     f = focal_length(width, hfov)
     u = np.arange(pano_width)
@@ -53,14 +53,14 @@ def _panorama_lookup(height: int, width: int, hfov: float, pano_height: int
     inside = (fwd > 1e-6) & (col >= 0) & (col < width) & (row >= 0) & (row < height)
     pano_flat = np.flatnonzero(inside)
     src = row[inside] * width + col[inside]
-    return pano_flat, src, 1.0 / fwd[inside], hfov
+    return pano_flat, src, 1.0 / fwd[inside]
 
 
 def pinhole_panorama(img: RGBDImage, pano_height: int = 512) -> Panorama:
     """The frame as a partial equirectangular panorama at the camera pose; depth becomes range
     along the ray, as a panorama's is."""
     h, w = img.depth.shape
-    pano_flat, src, per_depth, fov = _panorama_lookup(h, w, float(img.hfov), pano_height)
+    pano_flat, src, per_depth = _panorama_lookup(h, w, float(img.hfov), pano_height)
     shape = (pano_height, 2 * pano_height)
     rgb = np.zeros(shape + (3,), dtype=np.uint8)
     rgb.reshape(-1, 3)[pano_flat] = img.rgb.reshape(-1, 3)[src]
@@ -71,7 +71,7 @@ def pinhole_panorama(img: RGBDImage, pano_height: int = 512) -> Panorama:
         instance = np.full(shape, -1, dtype=img.instance.dtype)
         instance.ravel()[pano_flat] = img.instance.ravel()[src]
         instance.ravel()[pano_flat[depth.ravel()[pano_flat] <= 0]] = -1
-    return Panorama(rgb, depth, img.pose, instance, img.image_id, fov=fov)
+    return Panorama(rgb, depth, img.pose, instance, img.image_id, fov=float(img.hfov))
 
 
 def pinhole_points(img: RGBDImage, stride: int = 4) -> np.ndarray:

@@ -123,7 +123,7 @@ def encode_panorama(rgb: np.ndarray, width: int) -> bytes:
 def _filled(panorama: Panorama) -> np.ndarray:
     """The part of the image that holds pixels: all of a panorama, the camera's view of a
     pinhole frame on the panorama grid (the VLM is shown that, not a mostly black image)."""
-    if panorama.fov >= 2 * math.pi - 1e-9:
+    if not panorama.partial:
         return panorama.rgb
     rows, cols = np.nonzero(panorama.rgb.any(axis=2) | (panorama.depth > 0))
     if not len(rows):

@@ -36,8 +36,10 @@ class SimConfig:
 
     @staticmethod
     def habitat() -> "SimConfig":
-        """The Habitat ObjectNav profile: pinhole RGB-D every step, no LiDAR, no panorama."""
-        return SimConfig(dt=1.0, lidar=None, panorama=None, rgbd=PinholeSpec())
+        """The Habitat ObjectNav profile: pinhole RGB-D every step, no LiDAR, no panorama. The
+        camera's minimum range is the habitat embodiment's, which the agent plans with."""
+        near = get_embodiment("habitat").camera_min_range
+        return SimConfig(dt=1.0, lidar=None, panorama=None, rgbd=PinholeSpec(min_depth=near))
 
 
 class WorldScene:
