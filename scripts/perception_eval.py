@@ -17,7 +17,7 @@ from scipy import ndimage
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import room_tour
 from sysnav.perception.pipeline import Perception
-from sysnav.reasoning.vocabulary import OBJECTS
+from sysnav.vocabulary import OBJECTS
 from sysnav.sim.generator import generate_world
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import Simulator, WorldScene

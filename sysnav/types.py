@@ -118,8 +118,20 @@ class Constraint:
 
 @dataclass
 class Goal:
-    """A target category with constraints, and the text it was parsed from."""
+    """A target category with constraints, and the text it was parsed from.
+
+    ``word`` is the user's own name for the category (``stove`` for ``oven``), kept so that a
+    real detector is prompted with the user's word as well as the vocabulary's; empty where
+    the two are the same.
+    """
 
     category: str
     constraints: list[Constraint] = field(default_factory=list)
     text: str = ""
+    word: str = ""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The category, then the user's word for it where that differs."""
+        return (self.category,) + ((self.word,) if self.word and self.word != self.category
+                                   else ())

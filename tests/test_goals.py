@@ -43,6 +43,9 @@ def test_goal_forms(parser, text, category, constraints):
 def test_open_vocabulary(parser):
     assert parser.parse("umbrella").category == "umbrella"
     assert parser.parse("skateboard").category == "skateboard"
+    assert parser.parse("aquarium").category == "aquarium"
+    assert parser.parse("fish_tank").category == "fish_tank"
+    assert parser.parse("bookcases").category == "bookshelf"
     assert parser.parse("potted plant").category == "plant"
     assert parser.parse("tv, in the sitting room").constraints == [Constraint("room",
                                                                               "living_room")]
@@ -53,6 +56,13 @@ def test_bad_goals_are_refused_with_one_line(parser, text):
     with pytest.raises(GoalError) as exc:
         parser.parse(text)
     assert "\n" not in str(exc.value) and "goal" in str(exc.value)
+
+
+def test_the_users_own_word_is_kept_beside_the_category(parser):
+    stove = parser.parse("the stove, in the kitchen")
+    assert (stove.category, stove.word) == ("oven", "stove")
+    assert parser.parse("Kitchen counter").names == ("counter", "kitchen_counter")
+    assert parser.parse("red chair").names == ("chair",)
 
 
 def test_parser_without_a_model_still_reads_the_paper_form():

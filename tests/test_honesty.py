@@ -43,7 +43,7 @@ def test_agent_code_reaches_only_agent_and_shared_modules():
     one of the shared data modules, none of which import truth."""
     root = Path(sysnav.__file__).parent
     shared = {"sysnav", "sysnav.types", "sysnav.grid", "sysnav.errors", "sysnav.embodiments",
-              "sysnav.jsonio"}
+              "sysnav.jsonio", "sysnav.vocabulary"}
     allowed = tuple(f"sysnav.{p}" for p in AGENT)
     for pkg in AGENT:
         for f in (root / pkg).rglob("*.py"):
@@ -53,3 +53,15 @@ def test_agent_code_reaches_only_agent_and_shared_modules():
     for mod in shared - {"sysnav"}:
         path = root / (mod.split(".", 1)[1] + ".py")
         assert not any(m.startswith(TRUTH) for m in _imports(path)), mod
+
+
+def test_the_simulator_reads_words_through_the_shared_vocabulary_not_the_agent():
+    """The simulator sits beside the agent, not above it: the words both use (categories,
+    synonyms, confusable pairs) come from ``sysnav.vocabulary``, which imports nothing of
+    sysnav, so neither side can reach into the other through them."""
+    root = Path(sysnav.__file__).parent
+    agent = tuple(f"sysnav.{p}" for p in AGENT)
+    offenders = {str(f.relative_to(root)): sorted(m for m in _imports(f) if m.startswith(agent))
+                 for f in (root / "sim").rglob("*.py")}
+    assert {k: v for k, v in offenders.items() if v} == {}
+    assert not any(m.startswith("sysnav") for m in _imports(root / "vocabulary.py"))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sysnav.embodiments import get_embodiment
-from sysnav.perception.detector import CONFUSABLE
+from sysnav.vocabulary import CONFUSABLE
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pipeline import Perception

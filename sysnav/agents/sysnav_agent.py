@@ -71,7 +71,8 @@ class SysNavAgent:
         self.goal = goal
         self.reasoner.reset(goal)
         self.perception = Perception(self.body, self.detector, [goal.category] + [
-            c.value for c in goal.constraints if c.kind == "relation"], seed=cfg.seed)
+            c.value for c in goal.constraints if c.kind == "relation"], seed=cfg.seed,
+            aliases={w: goal.category for w in goal.names[1:]})
         self.builder = SceneGraphBuilder()
         self.nav = BaseAutonomy(self.body)
         self.explorer = InRoomExplorer(self.body.radius, ExplorerConfig(d_cover=cfg.d_cover),

@@ -24,6 +24,7 @@ from sysnav.sim.truth import body_traversability, footprint_distance, visible_fr
 from sysnav.sim.world import World, WorldObject
 from sysnav.sim.world_io import load_world
 from sysnav.types import Constraint, Goal
+from sysnav.vocabulary import category
 
 EPISODES_FORMAT = "sysnav-episodes/1"
 DIFFICULTIES = ("easy", "medium", "hard")
@@ -138,8 +139,10 @@ class GoalTruth:
         return False
 
     def targets(self, goal: Goal) -> list[str]:
-        """Every instance of the goal's category that meets all its constraints."""
-        return [o.id for o in self.by_category.get(goal.category, [])
+        """Every instance of the goal's category, or of the category the user's own word
+        names (``sysnav.vocabulary``), that meets all its constraints."""
+        names = dict.fromkeys(category(n) for n in goal.names)
+        return [o.id for n in names for o in self.by_category.get(n, [])
                 if all(self.holds(o, c) for c in goal.constraints)]
 
 

@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sysnav.perception.detector import confusable
 from sysnav.perception.projection import project_to_panorama
 from sysnav.types import Detection, Panorama
+from sysnav.vocabulary import confusable
 
 
 @dataclass(frozen=True)

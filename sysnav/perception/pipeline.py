@@ -55,10 +55,13 @@ class Perception:
     def __init__(self, body: Embodiment, detector: Detector, goal_categories: list[str],
                  map_config: MapConfig | None = None,
                  fusion_config: FusionConfig = FusionConfig(), scan_memory: int = 10,
-                 seed: int = 0) -> None:
+                 seed: int = 0, aliases: dict[str, str] | None = None) -> None:
+        """``aliases`` are further prompts and the category each stands for (the user's own
+        word for the goal's category): a detection under one is taken as that category."""
         self.body = body
         self.detector = detector
-        self.prompts = prompt_list(goal_categories)
+        self.aliases = dict(aliases or {})
+        self.prompts = prompt_list(list(goal_categories) + list(self.aliases))
         self.map = OccupancyMap(map_config or MapConfig.for_body(body), seed=seed)
         self.fusion = InstanceFusion(fusion_config)
         self.scans: deque[np.ndarray] = deque(maxlen=scan_memory)
@@ -93,6 +96,8 @@ class Perception:
         t1 = time.perf_counter()
         dets = self.detector.detect(pano.rgb, self.prompts, pano.image_id, pano.instance,
                                     pano.depth)
+        for d in dets:
+            d.category = self.aliases.get(d.category, d.category)
         t2 = time.perf_counter()
         points = np.vstack(list(self.scans))
         h, w = pano.rgb.shape[:2]

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sysnav.reasoning.vocabulary import COLOURS
+from sysnav.vocabulary import COLOURS
 
 
 def _hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -23,6 +23,10 @@ class TextEncoder(Protocol):
         """Unit-norm embeddings, one row per phrase."""
         ...
 
+    def is_word(self, word: str) -> bool:
+        """Whether the model knows ``word`` as a whole word (not pieced together)."""
+        ...
+
 
 class MiniLMEncoder:
     """all-MiniLM-L6-v2 with a phrase cache."""
@@ -66,6 +70,9 @@ class MiniLMEncoder:
         pooled = (hidden * m).sum(1) / m.sum(1).clamp(min=1e-9)
         pooled = torch.nn.functional.normalize(pooled, p=2, dim=1)
         return pooled.numpy().astype(np.float32)
+
+    def is_word(self, word: str) -> bool:
+        return word.isalpha() and self._tok.token_to_id(word.lower()) is not None
 
     def encode(self, phrases: Iterable[str]) -> np.ndarray:
         phrases = list(phrases)

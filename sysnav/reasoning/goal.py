@@ -6,9 +6,11 @@
     microwave, near the refrigerator   -> microwave + relation near refrigerator
     the red chair near the window      -> chair + colour red + relation near window
 
-Category words are matched to the vocabulary exactly, through synonyms ("couch" is a sofa),
-and then by sentence-embedding similarity; a phrase that matches nothing but still reads as a
-noun is kept as a new category (open vocabulary). Empty or meaningless goals are refused with
+Category words are matched to the vocabulary (``sysnav.vocabulary``: names, synonyms, plurals,
+head nouns; "couch" is a sofa), then by sentence-embedding similarity; a phrase that matches
+nothing but still reads as a noun (like the vocabulary's words, or words the language model
+knows whole) is kept as a new category (open vocabulary). The user's own word is kept beside
+the category for the detector's prompt. Empty or meaningless goals are refused with
 ``GoalError``, one line naming the goal.
 """
 
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysnav.errors import SysNavInputError
-from sysnav.reasoning import vocabulary as V
+from sysnav import vocabulary as V
 from sysnav.reasoning.embedding import TextEncoder
 from sysnav.types import Constraint, Goal
 
@@ -65,22 +67,18 @@ class GoalParser:
         words = _ARTICLE.sub("", text.strip().lower()).strip()
         if not re.search(r"[a-z]", words):
             raise GoalError(f"goal {text!r}: no object named")
-        snake = re.sub(r"[\s-]+", "_", words)
-        for cand in (snake, snake[:-1] if snake.endswith("s") else None,
-                     snake[:-2] if snake.endswith("es") else None):
-            if cand and cand in self.objects:
-                return cand
-        for cand in (words, words[:-1] if words.endswith("s") else None):
-            if cand and cand in V.SYNONYMS:
-                return V.SYNONYMS[cand]
+        known = V.canonical(words, self.objects)
+        if known is not None:
+            return known
         near = self._nearest(words, self.objects)
         if near.score >= MATCH_THRESHOLD:
             return near.name
-        if self.encoder is not None and near.score < MEANING_THRESHOLD:
+        if self.encoder is not None and near.score < MEANING_THRESHOLD and not all(
+                self.encoder.is_word(w) for w in re.split(r"[\s_-]+", words) if w):
             raise GoalError(f"goal {text!r}: cannot make out an object in it")
         if not re.fullmatch(r"[a-z][a-z _-]*", words):
             raise GoalError(f"goal {text!r}: cannot make out an object in it")
-        return snake
+        return V.normalize(words)
 
     def resolve_room(self, text: str) -> str | None:
         words = _ARTICLE.sub("", text.strip().lower()).strip()
@@ -160,7 +158,8 @@ class GoalParser:
         for part in rest:
             if part:
                 constraints.append(self._constraint(part, text))
-        return Goal(category, constraints, text)
+        word = V.normalize(_ARTICLE.sub("", head))
+        return Goal(category, constraints, text, word if word != category else "")
 
 
 def parse_goal(text: str, encoder: TextEncoder | None = None) -> Goal:

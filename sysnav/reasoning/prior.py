@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sysnav.reasoning import vocabulary as V
+from sysnav import vocabulary as V
 from sysnav.reasoning.colour import dominant_colour
 from sysnav.reasoning.embedding import TextEncoder, shared_encoder
 from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,

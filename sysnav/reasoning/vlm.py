@@ -31,7 +31,7 @@ from sysnav.reasoning.prior import PriorReasoner
 from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
                                        ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
                                        RoomType)
-from sysnav.reasoning.vocabulary import COLOURS
+from sysnav.vocabulary import COLOURS
 from sysnav.types import Goal
 
 SYSTEM_PROMPT = ("You are the semantic reasoner of a mobile robot searching a building for an "

@@ -14,6 +14,10 @@ ids to categories. Noise model, per view and per visible instance of a prompted 
 - false positives: Poisson(``false_positives``) per view, a blob on a wall or a piece of
   furniture labelled with a prompted category.
 
+A prompt finds the objects whose category it names in the shared vocabulary (``stove`` and
+``oven`` find the same objects), and a detection carries that category, as a real detector's
+label carries the prompt it matched.
+
 ``hard`` doubles the errors of ``realistic``; ``ideal`` has none (every instance with enough
 pixels within 12 m, full masks, true labels).
 """
@@ -25,10 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from sysnav.perception.detector import CONFUSABLE
 from sysnav.sim.mesh import WorldMesh
 from sysnav.sim.world import World
 from sysnav.types import Detection
+from sysnav.vocabulary import CONFUSABLE, category
 
 
 @dataclass(frozen=True)
@@ -105,7 +109,7 @@ class SimDetector:
         if instance is None or depth is None:
             raise ValueError("the simulated detector needs the instance channel and depth")
         nz = self.noise
-        wanted = set(prompts)
+        wanted = {category(p) for p in prompts}
         flat = instance.ravel()
         valid = flat >= 0
         counts = np.bincount(flat[valid], minlength=self._n)

@@ -15,16 +15,20 @@ import shapely
 from shapely.geometry import Polygon, box
 from shapely.affinity import rotate, translate
 
-COLOURS: tuple[str, ...] = ("black", "white", "gray", "red", "orange", "yellow", "green", "blue",
-                            "purple", "pink", "brown", "beige")
+from sysnav.vocabulary import COLOURS
+
 
 
 @dataclass
 class Room:
+    """``type`` is the vocabulary's room type; ``label`` the world author's word for it where
+    that differs (kept for pictures and written back to the file)."""
+
     id: str
     type: str
     polygon: list[tuple[float, float]]
     extra: dict[str, Any] = field(default_factory=dict)
+    label: str = ""
 
     @property
     def shape(self) -> Polygon:
@@ -61,6 +65,10 @@ class Door:
 
 @dataclass
 class WorldObject:
+    """``category`` is the vocabulary's name (``sysnav.vocabulary``), which the simulated
+    detector and the scorer match; ``label`` is the world author's word where that differs
+    (``stove`` for ``oven``), kept for pictures and prompts and written back to the file."""
+
     id: str
     category: str
     center: tuple[float, float, float]
@@ -70,6 +78,12 @@ class WorldObject:
     attributes: dict[str, Any] = field(default_factory=dict)
     room: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    label: str = ""
+
+    @property
+    def name(self) -> str:
+        """The author's word for the object, else its category."""
+        return self.label or self.category
 
     @property
     def bottom(self) -> float:

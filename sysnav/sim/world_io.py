@@ -3,6 +3,11 @@
 Errors are for what makes a world unusable and stop at the first problem, named by file and
 JSON path. Warnings are for what is merely unusual (imported worlds have chairs tucked under
 tables and cabinets touching walls) and never stop a load.
+
+Object categories and room types are read through the shared vocabulary (``sysnav.vocabulary``):
+a world that calls its ovens ``stove`` holds ovens, with ``stove`` kept as the author's label
+and written back as it was. A category the vocabulary does not know is kept as written (case
+and spacing folded) and named in one warning.
 """
 
 from __future__ import annotations
@@ -15,8 +20,9 @@ from shapely.geometry import LinearRing, Point, Polygon
 from shapely.strtree import STRtree
 
 from sysnav.jsonio import Reader, read_json, write_json
-from sysnav.sim.world import (COLOURS, Door, Room, Wall, World, WorldObject, door_opening,
+from sysnav.sim.world import (Door, Room, Wall, World, WorldObject, door_opening,
                               solid_wall_footprints)
+from sysnav.vocabulary import COLOUR_SYNONYMS, COLOURS, OBJECTS, category, normalize, room_type
 
 WORLD_FORMAT = "sysnav-world/1"
 log = logging.getLogger("sysnav.world")
@@ -64,7 +70,9 @@ def world_from_dict(doc: Any, source: str = "<world>") -> World:
             raise rd.fail(f"{p}.polygon", "is self-intersecting")
         if Polygon(poly).area <= 1e-9:
             raise rd.fail(f"{p}.polygon", "has zero area")
-        rooms.append(Room(rid, rtype, [tuple(q) for q in poly], _extra(r, _ROOM_KEYS)))
+        kind = room_type(rtype)
+        rooms.append(Room(rid, kind, [tuple(q) for q in poly], _extra(r, _ROOM_KEYS),
+                          rtype if rtype != kind else ""))
     if not rooms:
         raise rd.fail("$.rooms", "a world needs at least one room")
     room_ids = {r.id for r in rooms}
@@ -109,6 +117,8 @@ def world_from_dict(doc: Any, source: str = "<world>") -> World:
         color = o.get("color")
         if color is not None:
             rd.string(color, f"{p}.color")
+            folded = COLOUR_SYNONYMS.get(normalize(color), normalize(color))
+            color = folded if folded in COLOURS else color
         attrs = o.get("attributes", {})
         rd.obj(attrs, f"{p}.attributes")
         room = o.get("room")
@@ -116,8 +126,9 @@ def world_from_dict(doc: Any, source: str = "<world>") -> World:
             rd.string(room, f"{p}.room")
             if room not in room_ids:
                 raise rd.fail(f"{p}.room", f"refers to unknown room {room!r}")
-        objects.append(WorldObject(oid, cat, center, size, yaw, color, dict(attrs), room,
-                                   _extra(o, _OBJECT_KEYS)))
+        canon = category(cat)
+        objects.append(WorldObject(oid, canon, center, size, yaw, color, dict(attrs), room,
+                                   _extra(o, _OBJECT_KEYS), cat if cat != canon else ""))
     object_ids = {o.id for o in objects}
     for i, o in enumerate(objects):
         if o.support is not None and o.support not in object_ids:
@@ -137,15 +148,15 @@ def world_to_dict(world: World) -> dict[str, Any]:
         doc["source"] = world.source
     doc["wall_height"] = world.wall_height
     doc.update(world.extra)
-    doc["rooms"] = [{"id": r.id, "type": r.type, "polygon": [list(p) for p in r.polygon],
-                     **r.extra} for r in world.rooms]
+    doc["rooms"] = [{"id": r.id, "type": r.label or r.type,
+                     "polygon": [list(p) for p in r.polygon], **r.extra} for r in world.rooms]
     doc["walls"] = [{"start": list(w.start), "end": list(w.end), "thickness": w.thickness,
                      "height": w.height, **w.extra} for w in world.walls]
     doc["doors"] = [{"center": list(d.center), "width": d.width, "height": d.height,
                      "yaw": d.yaw, "rooms": list(d.rooms), **d.extra} for d in world.doors]
     objs = []
     for o in world.objects:
-        od: dict[str, Any] = {"id": o.id, "category": o.category, "center": list(o.center),
+        od: dict[str, Any] = {"id": o.id, "category": o.name, "center": list(o.center),
                               "size": list(o.size), "yaw": o.yaw}
         if o.color is not None:
             od["color"] = o.color
@@ -160,8 +171,16 @@ def world_to_dict(world: World) -> dict[str, Any]:
 
 
 def world_warnings(world: World) -> list[str]:
-    """What is unusual but loadable: doors on no wall, objects outside rooms or crossing things."""
+    """What is unusual but loadable: categories the vocabulary does not know, doors on no
+    wall, objects outside rooms or crossing things."""
     out: list[str] = []
+    unknown: dict[str, int] = {}
+    for o in world.objects:
+        if o.category not in OBJECTS:
+            unknown[o.name] = unknown.get(o.name, 0) + 1
+    if unknown:
+        out.append("object categories the vocabulary does not know, matched as written: "
+                   + ", ".join(f"{w} ({n})" for w, n in sorted(unknown.items())))
     for i, d in enumerate(world.doors):
         if not any(door_opening(d, w) is not None for w in world.walls):
             out.append(f"doors[{i}] at ({d.center[0]:.2f}, {d.center[1]:.2f}) is on no wall")
@@ -175,11 +194,11 @@ def world_warnings(world: World) -> list[str]:
             out.append(f"objects[{i}] ({o.id}) has colour {o.color!r} outside the palette")
         centre = Point(o.center[0], o.center[1])
         if len(room_tree.query(centre, predicate="intersects")) == 0:
-            out.append(f"objects[{i}] ({o.id}, {o.category}) lies outside every room")
+            out.append(f"objects[{i}] ({o.id}, {o.name}) lies outside every room")
         if wall_tree is not None and o.bottom < 2.0:
             hits = wall_tree.query(feet[i], predicate="intersects")
             if any(walls[h].intersection(feet[i]).area > 1e-4 for h in hits):
-                out.append(f"objects[{i}] ({o.id}, {o.category}) crosses a wall")
+                out.append(f"objects[{i}] ({o.id}, {o.name}) crosses a wall")
     tree = STRtree(feet)
     for i, o in enumerate(world.objects):
         for j in tree.query(feet[i], predicate="intersects"):

@@ -66,7 +66,7 @@ def draw_world(ax: Axes, world: World, labels: bool = True, object_labels: bool 
                                 edgecolor="#37474f", lw=0.4,
                                 zorder=6 if obj.support else 5, alpha=0.9))
         if object_labels:
-            ax.text(obj.center[0], obj.center[1], obj.category.replace("_", " "),
+            ax.text(obj.center[0], obj.center[1], obj.name.replace("_", " "),
                     fontsize=font * 0.55, ha="center", va="center", zorder=8, color="#111111",
                     clip_on=True)
     if labels:
