@@ -53,3 +53,36 @@ def test_bad_options_exit_2(tmp_path):
     res = sysnav("world", "render", str(tmp_path / "missing.json"), "--out", "x.png",
                  cwd=tmp_path)
     assert res.returncode == 2 and "no such file" in res.stderr
+
+
+def test_check_names_a_door_off_its_wall_and_the_room_it_leaves_unreachable(tmp_path):
+    """The bedroom's only door sits 0.4 m off the dividing wall: the wall is closed, so the
+    bedroom cannot be reached from the living room and the hall, and ``world check`` says
+    both, as a user would want before an evaluation spends an hour there."""
+    from sysnav.sim.world import Door, Room, Wall
+    from sysnav.sim.world_io import save_world
+
+    from tests.worlds import two_rooms_world
+
+    world = two_rooms_world()
+    tv = world.objects[10]
+    tv.center = (9.4, tv.center[1], tv.center[2])
+    world.rooms.append(Room("room_2", "hallway", [(0, 5), (5, 5), (5, 8), (0, 8)]))
+    world.walls += [Wall((0, 5), (0, 8)), Wall((0, 8), (5, 8)), Wall((5, 8), (5, 5))]
+    world.doors.append(Door((2.5, 5.0), 0.9, 2.05, 0.0, ["room_0", "room_2"]))
+    good = tmp_path / "good.json"
+    save_world(world, good)
+    res = sysnav("world", "check", str(good))
+    assert res.returncode == 0 and "no problems" in res.stdout, res.stdout + res.stderr
+    world.doors[0].center = (5.4, 2.5)
+    bad = tmp_path / "bad.json"
+    save_world(world, bad)
+    res = sysnav("world", "check", str(bad))
+    assert res.returncode == 1, res.stdout + res.stderr
+    lines = res.stdout.splitlines()
+    assert any("doors[0] at (5.40, 2.50) is on no wall" in line for line in lines), lines
+    assert any("room room_1 (bedroom) is unreachable" in line for line in lines), lines
+    assert sum("unreachable" in line for line in lines) == 1, lines
+    assert lines[-1] == "2 problem(s)"
+    res = sysnav("world", "check", str(bad), "--embodiment", "tank")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1

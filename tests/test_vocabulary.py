@@ -17,6 +17,7 @@ import pytest
 
 from sysnav import vocabulary as V
 from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.cli.main import main
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.episodes import Episode, GoalTruth
 from sysnav.eval.runner import run_episode
@@ -163,3 +164,14 @@ def test_a_real_detector_is_prompted_with_the_users_word_and_the_vocabularys(enc
     same = GoalParser(encoder).parse("oven")
     assert same.word == "" and same.names == ("oven",)
 
+
+def test_world_check_lists_the_words_the_vocabulary_does_not_know(tmp_path, capsys):
+    doc = third_party_doc([_object(4, "aquarium", (6.6, 0.6, 0.5), (0.5, 1.0, 1.0))])
+    path = tmp_path / "world.json"
+    path.write_text(json.dumps(doc))
+    assert main(["world", "check", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "aquarium (1)" in out and "stove" not in out
+    path.write_text(json.dumps(third_party_doc()))
+    assert main(["world", "check", str(path)]) == 0
+    assert "no problems" in capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""``sysnav world generate`` and ``sysnav world render``."""
+"""``sysnav world generate``, ``render`` and ``check``."""
 
 from __future__ import annotations
 
@@ -25,6 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     ren.add_argument("--out", required=True, help="output .png file")
     ren.add_argument("--dpi", type=int, default=150)
     ren.set_defaults(handler=_render)
+    chk = wsub.add_parser("check", help="list what is odd in a world file; exit 1 if anything")
+    chk.add_argument("file", help="a sysnav-world/1 file")
+    chk.add_argument("--embodiment", default="wheeled",
+                     help="the robot whose reach is checked (default: %(default)s)")
+    chk.set_defaults(handler=_check)
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -51,3 +56,25 @@ def _render(args: argparse.Namespace) -> int:
     render_world(world, args.out, dpi=args.dpi)
     print(f"{args.out}: {world.name}")
     return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    """Every warning the loader would log, unknown categories included, and every room the
+    robot cannot reach; exit status 1 when there is any, 0 when there is none."""
+    from sysnav.embodiments import EMBODIMENTS, get_embodiment
+    from sysnav.sim.truth import unreachable_rooms
+    from sysnav.sim.world_io import load_world, world_warnings
+
+    if args.embodiment not in EMBODIMENTS:
+        raise SysNavInputError(f"--embodiment {args.embodiment!r}: choose one of "
+                               f"{', '.join(EMBODIMENTS)}")
+    world = load_world(Path(args.file), warn=False)
+    problems = world_warnings(world)
+    rooms = world.room_by_id()
+    problems += [f"room {rid} ({rooms[rid].label or rooms[rid].type}) is unreachable: {why}"
+                 for rid, why in unreachable_rooms(world, get_embodiment(args.embodiment)).items()]
+    print(f"{args.file}: {world.name}, {len(world.rooms)} rooms, {len(world.objects)} objects")
+    for line in problems:
+        print(f"  {line}")
+    print(f"{len(problems)} problem(s)" if problems else "no problems")
+    return 1 if problems else 0

@@ -85,6 +85,32 @@ def body_traversability(world: World, body: Embodiment, resolution: float = 0.1
     return traversability(world, body.radius, resolution, body.height, body.step_height)
 
 
+def unreachable_rooms(world: World, body: Embodiment) -> dict[str, str]:
+    """Rooms a robot of ``body`` cannot drive into from the rest, each with why: no free
+    floor for its radius at all, or free floor cut off from the connected floor that reaches
+    the most rooms (the larger floor where two parts reach as many)."""
+    trav = body_traversability(world, body)
+    labels, n = ndimage.label(trav.free, structure=np.ones((3, 3)))
+    area = np.bincount(labels.ravel(), minlength=n + 1)
+    touched: dict[str, set[int]] = {}
+    reach = np.zeros(n + 1)
+    for room in world.rooms:
+        cells = np.zeros(trav.grid.shape, dtype=bool)
+        draw(cells, trav.grid, room.shape)
+        touched[room.id] = set(np.unique(labels[cells & trav.free]).tolist())
+        for k in touched[room.id]:
+            reach[k] += 1
+    reach[0] = -1
+    main = int(np.lexsort((area, reach))[-1])
+    out: dict[str, str] = {}
+    for room in world.rooms:
+        if not touched[room.id]:
+            out[room.id] = f"no free floor for a {body.radius:g} m robot"
+        elif main not in touched[room.id]:
+            out[room.id] = "its free floor is cut off from the other rooms"
+    return out
+
+
 def box_sample_points(obj: WorldObject) -> np.ndarray:
     """Points on and in an object's box to aim visibility rays at (15 x 3): the centre, the
     corners and face centres pulled 10 % toward the centre (so rays graze no edge)."""
