@@ -62,3 +62,45 @@ def test_a_thin_post_and_a_door_jamb_keep_their_edges():
         assert (np.abs(den[:, :2] - [2.0, 1.5]).max(axis=1) < 0.04).sum() >= 20
         in_gap = np.abs(den[(den[:, 0] > 3.85) & (den[:, 0] < 4.15), 1] - 1.5)
         assert half - 0.03 <= in_gap.min() <= half + 0.005
+
+
+def _kd_tree_reference(points: np.ndarray, origin: np.ndarray, k: int = 24, rho: float = 0.05,
+                       gate: float = 0.1) -> np.ndarray:
+    """The same filter through a KD-tree, written plainly: the compiled grid search must pick
+    the same neighbours."""
+    from scipy.spatial import cKDTree
+
+    rel = points - origin
+    r = np.maximum(np.linalg.norm(rel, axis=1), 1e-9)
+    u = rel / r[:, None]
+    d, i = cKDTree(u).query(u, k=min(k, len(u)), distance_upper_bound=rho)
+    ok = np.isfinite(d)
+    near = r[np.where(ok, i, 0)]
+    ok &= np.abs(near - r[:, None]) < gate
+    near = np.sort(np.where(ok, near, np.inf), axis=1)
+    median = np.take_along_axis(near, ((ok.sum(axis=1) - 1) // 2)[:, None], axis=1)[:, 0]
+    return origin + u * median[:, None]
+
+
+def test_the_grid_search_finds_the_kd_trees_neighbours_on_real_scans():
+    """Scans across a furnished apartment, near walls, in the open, by furniture legs: the
+    kernel's result equals the KD-tree filter's to the bit, also for small and odd inputs."""
+    from sysnav.sim.generator import generate_world
+    from sysnav.sim.truth import body_traversability
+
+    world = generate_world("apartment", 11, 7)
+    sim = Simulator(world, "wheeled", SimConfig(panorama=None), seed=4)
+    trav = body_traversability(world, sim.body)
+    roomy = trav.largest_component() & (trav.clearance > sim.body.radius + 0.1)
+    rows, cols = np.nonzero(roomy)
+    rng = np.random.default_rng(0)
+    for n in rng.choice(len(rows), 12, replace=False):
+        x, y = trav.grid.to_world(rows[n:n + 1], cols[n:n + 1])[0]
+        obs = sim.reset(Pose(float(x), float(y), 0.0, float(rng.uniform(-3, 3))))
+        origin = np.array([x, y, sim.body.lidar_height])
+        near = obs.lidar[np.abs(obs.lidar[:, :2] - [x, y]).max(axis=1) <= 2.0].astype(float)
+        assert len(near) > 1000
+        assert np.array_equal(denoise_ranges(near, origin), _kd_tree_reference(near, origin))
+    few = rng.normal(size=(5, 3))
+    assert np.array_equal(denoise_ranges(few, np.zeros(3)), _kd_tree_reference(few, np.zeros(3)))
+    assert len(denoise_ranges(few[:1], np.zeros(3))) == 1

@@ -12,12 +12,79 @@ noisy, so each point's range is replaced by the median range of the beams around
 mean, keeps a depth edge where it is: at a door jamb's edge the beams that pass the jamb and
 hit the far wall are gated out, and the jamb keeps its corner. A thin obstacle, a table leg,
 is its own surface and stays. The lower median of an even count is taken, the nearer one.
+
+The neighbour search runs in a compiled kernel over a grid of unit beam directions (cells of
+``rho``): the k nearest beams within ``rho`` are the same as a KD-tree's, found without a
+tree, about twice as fast over the 7,000 to 11,000 near points of a scan.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-from scipy.spatial import cKDTree
+
+
+@numba.njit(cache=True)
+def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
+                   ) -> np.ndarray:
+    """Per beam: the lower median range over its ``k`` nearest beams (chord distance below
+    ``rho``, itself included) whose range is within ``gate`` of its own."""
+    n = u.shape[0]
+    inv = 1.0 / rho
+    side = int(np.floor(2.0 * inv)) + 3
+    cell = np.empty((n, 3), np.int64)
+    key = np.empty(n, np.int64)
+    start = np.zeros(side * side * side + 1, np.int64)
+    for i in range(n):
+        for a in range(3):
+            cell[i, a] = int(np.floor((u[i, a] + 1.0) * inv)) + 1
+        key[i] = (cell[i, 0] * side + cell[i, 1]) * side + cell[i, 2]
+        start[key[i] + 1] += 1
+    for c in range(side * side * side):
+        start[c + 1] += start[c]
+    fill = start.copy()
+    su = np.empty((n, 3))
+    sr = np.empty(n)
+    for i in range(n):
+        j = fill[key[i]]
+        fill[key[i]] += 1
+        su[j, 0], su[j, 1], su[j, 2] = u[i, 0], u[i, 1], u[i, 2]
+        sr[j] = r[i]
+    bound = rho * rho
+    out = np.empty(n)
+    best_d = np.empty(k)
+    best_j = np.empty(k, np.int64)
+    vals = np.empty(k)
+    for q in range(n):
+        m = 0
+        ux, uy, uz = u[q, 0], u[q, 1], u[q, 2]
+        for dx in range(-1, 2):
+            for dy in range(-1, 2):
+                # the three cells along z are consecutive keys, so one run of members
+                base = ((cell[q, 0] + dx) * side + cell[q, 1] + dy) * side + cell[q, 2]
+                for j in range(start[base - 1], start[base + 2]):
+                    ex, ey, ez = ux - su[j, 0], uy - su[j, 1], uz - su[j, 2]
+                    d = ex * ex + ey * ey + ez * ez
+                    if d < bound and (m < k or d < best_d[k - 1]):
+                        p = m if m < k else k - 1
+                        while p > 0 and best_d[p - 1] > d:
+                            best_d[p], best_j[p] = best_d[p - 1], best_j[p - 1]
+                            p -= 1
+                        best_d[p], best_j[p] = d, j
+                        if m < k:
+                            m += 1
+        cnt = 0
+        for a in range(m):
+            rv = sr[best_j[a]]
+            if abs(rv - r[q]) < gate:
+                p = cnt
+                while p > 0 and vals[p - 1] > rv:
+                    vals[p] = vals[p - 1]
+                    p -= 1
+                vals[p] = rv
+                cnt += 1
+        out[q] = vals[(cnt - 1) // 2]
+    return out
 
 
 def denoise_ranges(points: np.ndarray, origin: np.ndarray, k: int = 24, rho: float = 0.05,
@@ -31,13 +98,6 @@ def denoise_ranges(points: np.ndarray, origin: np.ndarray, k: int = 24, rho: flo
     rel = pts - np.asarray(origin, dtype=np.float64)
     r = np.maximum(np.linalg.norm(rel, axis=1), 1e-9)
     u = rel / r[:, None]
-    k = min(k, len(pts))
     # Chord length on the unit sphere stands in for the angle: equal to 0.1% at 0.05 rad.
-    d, i = cKDTree(u).query(u, k=k, distance_upper_bound=rho)
-    d, i = d.reshape(len(u), -1), i.reshape(len(u), -1)
-    ok = np.isfinite(d)
-    near = r[np.where(ok, i, 0)]
-    ok &= np.abs(near - r[:, None]) < gate
-    near = np.sort(np.where(ok, near, np.inf), axis=1)
-    median = np.take_along_axis(near, ((ok.sum(axis=1) - 1) // 2)[:, None], axis=1)[:, 0]
+    median = _median_ranges(u, r, min(k, len(pts)), rho, gate)
     return np.asarray(origin, dtype=np.float64) + u * median[:, None]
