@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from sysnav.embodiments import Embodiment
@@ -45,6 +46,37 @@ class MapConfig:
     @staticmethod
     def for_body(body: Embodiment, **kw) -> "MapConfig":
         return MapConfig(band_high=body.height, **kw)
+
+
+@numba.njit(cache=True)
+def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np.ndarray,
+                   length: np.ndarray, ground_limit: np.ndarray) -> np.ndarray:
+    """The x/y of every sample along the beams (``vec`` from ``origin``, at distances ``ts``
+    along their ground track) before ``stop`` and no higher than ``ground_limit[1]`` above
+    ``ground_limit[0]``: the low part of each beam, which clears the cells it crosses. Each
+    beam is walked only to its own end, in the same float arithmetic as the whole-table
+    form, so the samples are that form's, bit for bit."""
+    n, m = vec.shape[0], ts.shape[0]
+    count = 0
+    for i in range(n):
+        for j in range(m):
+            if not ts[j] < stop[i]:
+                break
+            frac = ts[j] / length[i]
+            if origin[2] + vec[i, 2] * frac - ground_limit[0] <= ground_limit[1]:
+                count += 1
+    out = np.empty((count, 2), np.float32)
+    k = 0
+    for i in range(n):
+        for j in range(m):
+            if not ts[j] < stop[i]:
+                break
+            frac = ts[j] / length[i]
+            if origin[2] + vec[i, 2] * frac - ground_limit[0] <= ground_limit[1]:
+                out[k, 0] = origin[0] + vec[i, 0] * frac
+                out[k, 1] = origin[1] + vec[i, 1] * frac
+                k += 1
+    return out
 
 
 class OccupancyMap:
@@ -106,16 +138,17 @@ class OccupancyMap:
         c = self.config
         pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
         origin = np.asarray(origin, dtype=np.float32)
-        near = np.linalg.norm(pts[:, :2] - origin[:2], axis=1) <= c.carve_range + 2.0
-        pts = pts[near]
+        dx, dy = pts[:, 0] - origin[0], pts[:, 1] - origin[1]
+        pts = pts[np.sqrt(dx * dx + dy * dy) <= c.carve_range + 2.0]
         if len(pts) == 0:
             if self.grid is None:
                 # A first view can be empty (a depth camera facing a wall nearer than its
                 # minimum range); the map starts anyway, so that what reads it has a grid.
                 self._ensure(origin[:2], origin[:2])
             return
-        self._ensure(np.minimum(pts[:, :2].min(0), origin[:2]),
-                     np.maximum(pts[:, :2].max(0), origin[:2]))
+        xs, ys = pts[:, 0], pts[:, 1]
+        self._ensure(np.minimum([xs.min(), ys.min()], origin[:2]),
+                     np.maximum([xs.max(), ys.max()], origin[:2]))
         g = self.grid
         rel_z = pts[:, 2] - ground_z
         band = (rel_z >= c.band_low) & (rel_z <= c.band_high)
@@ -128,12 +161,12 @@ class OccupancyMap:
         length = np.linalg.norm(vec[:, :2], axis=1)
         stop = np.minimum(length - 1.5 * c.resolution, c.carve_range)
         ts = np.arange(0.0, c.carve_range, c.resolution * 0.8, dtype=np.float32)
-        frac = ts[None, :] / np.maximum(length, 1e-6)[:, None]
-        sz = origin[2] + vec[:, 2:3] * frac
-        ok = (ts[None, :] < stop[:, None]) & (sz - ground_z <= c.band_low + 0.1)
-        sx = origin[0] + vec[:, 0:1] * frac
-        sy = origin[1] + vec[:, 1:2] * frac
-        r, cc = g.to_index(np.stack([sx[ok], sy[ok]], axis=-1))
+        # The heights are compared in the precision numpy would use for a float32 array
+        # against this ground height (float32 for a Python float, float64 for a numpy one).
+        kind = (np.zeros(1, dtype=np.float32) - ground_z).dtype
+        limit = np.array([ground_z, c.band_low + 0.1], dtype=kind)
+        samples = _carve_samples(vec, origin, stop, ts, np.maximum(length, 1e-6), limit)
+        r, cc = g.to_index(samples)
         fr, fc = g.to_index(pts[floor, :2])
         rr = cc2 = np.zeros(0, dtype=np.int64)
         if footprint_radius > 0:
