@@ -84,21 +84,25 @@ class SimDetector:
             p = np.where(np.asarray(distance) <= nz.max_range, p, 0.0)
         return p * np.clip(np.asarray(pixels) / nz.min_pixels, 0.0, 1.0)
 
-    def _partial(self, mask: np.ndarray) -> np.ndarray:
-        """Drop a band from one side of the mask (left, right or bottom), then maybe erode."""
+    def _partial(self, mask: np.ndarray, r0: int = 0, c0: int = 0) -> np.ndarray:
+        """Drop a band from one side of the mask (left, right or bottom), then maybe erode.
+        ``mask`` may be a crop of the image whose first row and column are ``r0`` and
+        ``c0``: the band is measured in image pixels all the same, and the erosion treats
+        what lies beyond the crop as empty, as the rest of the image is."""
         nz = self.noise
         if nz.max_mask_loss <= 0:
             return mask
         rows, cols = np.nonzero(mask)
+        rows, cols = rows + r0, cols + c0
         out = mask.copy()
         loss = self.rng.uniform(0.0, nz.max_mask_loss)
         side = int(self.rng.integers(3))
         if side == 0:
-            out[:, : int(cols.min() + (cols.max() - cols.min() + 1) * loss)] = False
+            out[:, : int(cols.min() + (cols.max() - cols.min() + 1) * loss) - c0] = False
         elif side == 1:
-            out[:, int(cols.max() + 1 - (cols.max() - cols.min() + 1) * loss):] = False
+            out[:, int(cols.max() + 1 - (cols.max() - cols.min() + 1) * loss) - c0:] = False
         else:
-            out[int(rows.max() + 1 - (rows.max() - rows.min() + 1) * loss):, :] = False
+            out[int(rows.max() + 1 - (rows.max() - rows.min() + 1) * loss) - r0:, :] = False
         if out.sum() > 60 and self.rng.random() < 0.5:
             out = ndimage.binary_erosion(out)
         return out if out.any() else mask
@@ -122,11 +126,15 @@ class SimDetector:
         p = self.p_detect(dist, self._size[tags], counts[tags])
         hit = self.rng.random(len(tags)) < p
         dets: list[Detection] = []
+        # Each instance's pixels are looked at inside its bounding box only: one pass over
+        # the image finds every box, and the masks are cut and eroded there.
+        boxes = ndimage.find_objects(instance + 1, max_label=self._n) if hit.any() else []
         for tag, d, ok in zip(tags, dist, hit):
             if not ok:
                 continue
-            mask = instance == tag
-            mask = self._partial(mask)
+            box = boxes[tag]
+            mask = np.zeros(instance.shape, dtype=bool)
+            mask[box] = self._partial(instance[box] == tag, box[0].start, box[1].start)
             cat = str(self._category[tag])
             alts = [c for c in CONFUSABLE.get(cat, ()) if c in wanted]
             if alts and self.rng.random() < nz.confusion_rate:
@@ -152,8 +160,9 @@ class SimDetector:
                 continue
             bh, bw = int(self.rng.integers(8, 30)), int(self.rng.integers(8, 40))
             mask = np.zeros_like(instance, dtype=bool)
-            mask[max(r - bh // 2, 0):r + bh // 2, max(c - bw // 2, 0):c + bw // 2] = True
-            mask &= instance == tag
+            blob = (slice(max(r - bh // 2, 0), r + bh // 2), slice(max(c - bw // 2, 0),
+                                                                 c + bw // 2))
+            mask[blob] = instance[blob] == tag
             if mask.sum() < 20:
                 continue
             cat = str(self.rng.choice(prompts[:min(len(prompts), 40)]))
