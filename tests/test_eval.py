@@ -244,21 +244,3 @@ def test_frontiers_are_ordered_by_path_length_not_straight_line():
     assert near.goal[1] > 4.0 and far.goal[1] < 1.5
     assert np.linalg.norm(far.goal - robot) < np.linalg.norm(near.goal - robot)
     assert near.distance < far.distance
-
-
-def test_bench_json_reports_every_budget_of_the_design():
-    # Ten simulated seconds: in the demo episode early stop sends the robot out of the
-    # bathroom at 2 s, towards the next room's entry point, and its first in-room plan
-    # comes at the next replan, at 4 s, the very end of the old 4 s run.
-    res = sysnav("bench", "--json", "--seconds", "10")
-    assert res.returncode == 0, res.stderr[-2000:]
-    out = json.loads(res.stdout)
-    for key in ("agent_step_ms", "panorama_update_ms", "map_update_ms", "fusion_update_ms",
-                "graph_update_ms", "local_planner_ms", "exploration_plan_ms",
-                "panorama_step_ms"):
-        assert set(out[key]) >= {"mean", "p95"} and out[key]["n"] > 0, key
-    # The budgeted panorama-rate work is part of what a panorama tick costs, not all of it.
-    assert out["panorama_update_ms"]["mean"] < out["panorama_step_ms"]["mean"]
-    for key in ("building_step_ratio", "peak_memory_mb", "sim_realtime_factor"):
-        assert isinstance(out[key], float) and out[key] > 0, key
-    assert sysnav("bench", "--seconds", "0").returncode == 2

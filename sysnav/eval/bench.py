@@ -14,10 +14,15 @@ detector and the plans that happen to fall on it.
 from __future__ import annotations
 
 import functools
+import json
 import multiprocessing as mp
 import os
 import resource
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -187,4 +192,77 @@ def format_table(res: dict[str, Any]) -> str:
             ok = "yes" if mean <= budget else "NO"
         rows.append(f"{key:24s} {mean:9.2f} {'' if p95 is None else f'{p95:9.2f}':>9s} "
                     f"{'-' if budget is None else f'{budget:9.1f}':>9s}  {ok}")
+    return "\n".join(rows)
+
+
+def _figure(res: dict[str, Any], key: str) -> dict[str, float]:
+    v = res[key]
+    return {"mean": v["mean"], "p95": v["p95"]} if isinstance(v, dict) else {"mean": v}
+
+
+def _bench_process(root: Path, seconds: float) -> dict[str, Any]:
+    """``sysnav bench --json`` of the source tree at ``root``, in a fresh interpreter."""
+    env = dict(os.environ, PYTHONPATH=str(root), HF_HUB_OFFLINE="1")
+    res = subprocess.run([sys.executable, "-m", "sysnav.cli.main", "bench", "--json",
+                          "--seconds", str(seconds)], cwd=root, env=env, capture_output=True,
+                         text=True)
+    if res.returncode != 0:
+        tail = (res.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"bench of {root} failed: {tail}")
+    return json.loads(res.stdout)
+
+
+def compare_bench(rev: str, seconds: float = SIM_SECONDS, rounds: int = 2) -> dict[str, Any]:
+    """This source tree and revision ``rev`` benchmarked in turn, ``rounds`` times each (this,
+    rev, this, rev, ...), so that both see the same machine load; per figure the mean over
+    runs, each run's p95, and this tree's mean over rev's (below 1: faster, except the
+    simulator's real-time factor, where above 1 is faster); ``runs`` holds every run's
+    whole result."""
+    from sysnav.errors import SysNavInputError
+
+    here = Path(__file__).resolve().parents[2]
+    top = subprocess.run(["git", "-C", str(here), "rev-parse", "--show-toplevel"],
+                         capture_output=True, text=True)
+    if top.returncode != 0:
+        raise SysNavInputError(f"--against needs the sources in a git checkout; {here} is not")
+    repo = Path(top.stdout.strip())
+    commit = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet",
+                             f"{rev}^{{commit}}"], capture_output=True, text=True)
+    if commit.returncode != 0:
+        raise SysNavInputError(f"--against {rev!r}: no such revision in {repo}")
+    sha = commit.stdout.strip()
+    runs: dict[str, list[dict[str, Any]]] = {"this": [], "against": []}
+    with tempfile.TemporaryDirectory(prefix="sysnav-bench-") as tmp:
+        other = Path(tmp) / "tree"
+        subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(other), sha],
+                       check=True, capture_output=True)
+        try:
+            for _ in range(rounds):
+                runs["this"].append(_bench_process(here, seconds))
+                runs["against"].append(_bench_process(other, seconds))
+        finally:
+            subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force",
+                            str(other)], capture_output=True)
+    out: dict[str, Any] = {"against": rev, "against_commit": sha, "rounds": rounds,
+                           "simulated_s": seconds, "figures": {}, "runs": runs}
+    for key in BUDGETS:
+        fig: dict[str, Any] = {}
+        for side in ("this", "against"):
+            vals = [_figure(r, key) for r in runs[side]]
+            fig[side] = {"mean": round(float(np.mean([v["mean"] for v in vals])), 2),
+                         "p95": [v.get("p95") for v in vals]}
+        other_mean = fig["against"]["mean"]
+        fig["ratio"] = round(fig["this"]["mean"] / other_mean, 3) if other_mean else None
+        out["figures"][key] = fig
+    return out
+
+
+def format_comparison(res: dict[str, Any]) -> str:
+    rows = [f"this tree against {res['against']} ({res['against_commit'][:9]}), "
+            f"{res['rounds']} run(s) each in turn, {res['simulated_s']:g} simulated s",
+            f"{'measure':24s} {'this':>9s} {'against':>9s} {'ratio':>7s}"]
+    for key, fig in res["figures"].items():
+        ratio = "-" if fig["ratio"] is None else f"{fig['ratio']:.3f}"
+        rows.append(f"{key:24s} {fig['this']['mean']:9.2f} {fig['against']['mean']:9.2f} "
+                    f"{ratio:>7s}")
     return "\n".join(rows)
