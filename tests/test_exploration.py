@@ -4,6 +4,7 @@ viewpoints the robot cannot reach are never offered, and following the plan cove
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -193,3 +194,35 @@ def test_line_of_sight_matches_marching_each_segment_in_world_units():
     got = line_of_sight(passable, grid, a, b, step)
     assert got.tolist() == want
     assert 0.2 < np.mean(want) < 0.9
+
+
+def _whole_table_sight(passable: np.ndarray, grid: GridSpec, a: np.ndarray, b: np.ndarray,
+                       step: float) -> np.ndarray:
+    """Line of sight as one table of every pair's samples, written plainly: the compiled walk
+    must agree with it on every pair, boundary cells included."""
+    vec = b - a
+    n = max(2, int(math.ceil(np.linalg.norm(vec, axis=1).max() / step)))
+    ts = np.linspace(0.0, 1.0, n)[1:-1]
+    x = a[:, 0:1] + vec[:, 0:1] * ts[None]
+    y = a[:, 1:2] + vec[:, 1:2] * ts[None]
+    c = np.floor((x - grid.origin_x) / grid.resolution).astype(np.int32)
+    r = np.floor((y - grid.origin_y) / grid.resolution).astype(np.int32)
+    inside = grid.contains(r, c)
+    ok = passable[np.clip(r, 0, grid.rows - 1), np.clip(c, 0, grid.cols - 1)] | ~inside
+    dx, dy = x - b[:, 0:1], y - b[:, 1:2]
+    near_end = np.sqrt(dx * dx + dy * dy) < grid.resolution * 1.5
+    return np.all(ok | near_end, axis=1)
+
+
+def test_line_of_sight_walks_each_pair_as_the_whole_table_samples_it():
+    rng = np.random.default_rng(7)
+    for trial in range(6):
+        grid = GridSpec(-3.3, -1.7, 0.05, 120, 160)
+        passable = rng.random(grid.shape) > 0.02 * (trial + 1)
+        a = np.column_stack([rng.uniform(-4, 5.5, 3000), rng.uniform(-2, 4.6, 3000)])
+        b = a + rng.normal(0, 2.0, a.shape)
+        if trial % 2:
+            a, b = np.round(a / 0.05) * 0.05, np.round(b / 0.025) * 0.025
+        got = line_of_sight(passable, grid, a, b, 0.04)
+        assert np.array_equal(got, _whole_table_sight(passable, grid, a, b, 0.04)), trial
+        assert 0.05 < got.mean() < 0.95

@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, field
 
 import elkai
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -70,31 +71,43 @@ class ExplorationPlan:
     views: list[np.ndarray] = field(default_factory=list)
 
 
+@numba.njit(cache=True)
+def _sight_kernel(passable: np.ndarray, rows: int, cols: int, ox: float, oy: float,
+                  res: float, a: np.ndarray, b: np.ndarray, ts: np.ndarray) -> np.ndarray:
+    out = np.ones(a.shape[0], dtype=np.bool_)
+    for i in range(a.shape[0]):
+        vx, vy = b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]
+        for j in range(ts.shape[0]):
+            x = a[i, 0] + vx * ts[j]
+            y = a[i, 1] + vy * ts[j]
+            c = np.int32(np.floor((x - ox) / res))
+            r = np.int32(np.floor((y - oy) / res))
+            if r < 0 or r >= rows or c < 0 or c >= cols or passable[r * cols + c]:
+                continue
+            dx, dy = x - b[i, 0], y - b[i, 1]
+            if not np.sqrt(dx * dx + dy * dy) < res * 1.5:
+                out[i] = False
+                break
+    return out
+
+
 def line_of_sight(free_or_unknown: np.ndarray, grid: GridSpec, a: np.ndarray, b: np.ndarray,
                   step: float) -> np.ndarray:
-    """For segment pairs (N x 2 starts, N x 2 ends): no occupied cell strictly between.
+    """For segment pairs (N x 2 starts, N x 2 ends): no occupied cell strictly between (cells
+    outside the grid, and those within 1.5 cells of the end, never block).
 
-    Samples are looked up by flat index, with x and y kept apart: a plan tests tens of
-    thousands of pairs, and the stacked N x n x 2 arrays, their fancy indexing and the
-    norm over them were most of its time. The float operations are those of the stacked
-    version, so cells on a boundary fall the same way."""
-    vec = b - a
-    length = np.linalg.norm(vec, axis=1)
+    A plan tests tens of thousands of pairs; a compiled kernel walks each one and stops at
+    its first blocked sample. The samples are those of the whole-table form (every pair
+    sampled as finely as the longest), in the same float operations, so cells on a boundary
+    fall the same way."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    length = np.linalg.norm(b - a, axis=1)
     n = max(2, int(math.ceil(length.max() / step)) if len(length) else 2)
     ts = np.linspace(0.0, 1.0, n)[1:-1]
-    res = grid.resolution
-    x = a[:, 0:1] + vec[:, 0:1] * ts[None]
-    y = a[:, 1:2] + vec[:, 1:2] * ts[None]
-    c = np.floor((x - grid.origin_x) / res).astype(np.int32)
-    r = np.floor((y - grid.origin_y) / res).astype(np.int32)
-    inside = grid.contains(r, c)
-    np.clip(r, 0, grid.rows - 1, out=r)
-    np.clip(c, 0, grid.cols - 1, out=c)
-    ok = free_or_unknown.ravel()[r * grid.cols + c] | ~inside
-    x -= b[:, 0:1]
-    y -= b[:, 1:2]
-    near_end = np.sqrt(x * x + y * y) < res * 1.5
-    return np.all(ok | near_end, axis=1)
+    return _sight_kernel(np.ascontiguousarray(free_or_unknown).ravel(), grid.rows, grid.cols,
+                         float(grid.origin_x), float(grid.origin_y), float(grid.resolution),
+                         a, b, ts)
 
 
 def tsp_order(points: np.ndarray, start: np.ndarray, from_start: np.ndarray | None = None
