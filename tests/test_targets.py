@@ -117,3 +117,24 @@ def test_a_candidate_with_no_way_to_it_is_put_off_then_rejected():
     assert targets.candidates(graph, 51.0) == [node]
     assert not targets.defer(node, t=100.0)
     assert node.rejected and targets.candidates(graph, 1e9) == []
+
+
+def test_window_clearance_is_the_whole_maps_distance_wherever_it_matters():
+    """Up to ``upto`` the window's distances are the whole map's to the bit; beyond it they
+    may differ, but stay beyond it (so every threshold below ``upto`` falls the same way)."""
+    from scipy import ndimage
+
+    from sysnav.planning.targets import window_clearance
+
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        occ = rng.random((120, 150)) < rng.choice([0.0005, 0.003, 0.02])
+        full = ndimage.distance_transform_edt(~occ) * 0.05
+        r0, c0 = rng.integers(0, 100), rng.integers(0, 130)
+        rows, cols = slice(r0, r0 + rng.integers(1, 40)), slice(c0, c0 + rng.integers(1, 40))
+        got = window_clearance(occ, rows, cols, 0.38, 0.05)
+        want = full[rows, cols]
+        assert got.shape == want.shape
+        close = want <= 0.38
+        assert np.array_equal(got[close], want[close]), trial
+        assert (got[~close] > 0.38).all(), trial

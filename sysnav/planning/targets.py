@@ -118,6 +118,26 @@ def box_window(grid: GridSpec, node: ObjectNode, pad: float) -> tuple[slice, sli
             slice(max(int(c0), 0), min(int(c1) + 1, grid.cols)))
 
 
+def window_clearance(occupied: np.ndarray, rows: slice, cols: slice, upto: float,
+                     resolution: float) -> np.ndarray:
+    """Distance (m) from each cell of the window to the nearest occupied cell, exact wherever
+    it is at most ``upto`` (beyond that, no less than ``upto``): the distance transform of
+    the window grown by ``upto`` and two cells, not of the whole map."""
+    if not occupied.any():
+        return (ndimage.distance_transform_edt(~occupied) * resolution)[rows, cols]
+    rows = slice(*rows.indices(occupied.shape[0])[:2])
+    cols = slice(*cols.indices(occupied.shape[1])[:2])
+    pad = int(np.ceil(upto / resolution)) + 2
+    r0, c0 = max(rows.start - pad, 0), max(cols.start - pad, 0)
+    r1 = min(rows.stop + pad, occupied.shape[0])
+    c1 = min(cols.stop + pad, occupied.shape[1])
+    around = occupied[r0:r1, c0:c1]
+    inner = (slice(rows.start - r0, rows.stop - r0), slice(cols.start - c0, cols.stop - c0))
+    if not around.any():
+        return np.full((rows.stop - rows.start, cols.stop - cols.start), np.inf)
+    return (ndimage.distance_transform_edt(~around) * resolution)[inner]
+
+
 def box_gap(node: ObjectNode, xy: np.ndarray) -> np.ndarray:
     """2D distance from each point (N x 2) to the object's box footprint (0 inside)."""
     lo = np.asarray(node.center[:2]) - np.asarray(node.size[:2]) / 2
@@ -177,14 +197,15 @@ def approach_pose(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, node: 
     ends outside it. The clearance is tried comfortable first, then as tight as the local
     planner's squeeze tier still drives (an armchair wedged between a sofa and a cabinet).
     """
-    clearance = ndimage.distance_transform_edt(~occupied) * grid.resolution
     rows, cols = box_window(grid, node, REACH + radius)
     r0, c0 = rows.start, cols.start
     rr, cc = np.nonzero(free[rows, cols])
     if len(rr) == 0:
         return None
     xy = grid.to_world(rr + r0, cc + c0)
-    room = clearance[rr + r0, cc + c0] - radius
+    clearance = window_clearance(occupied, rows, cols, radius + max(APPROACH_MARGINS),
+                                 grid.resolution)
+    room = clearance[rr, cc] - radius
     gap = box_gap(node, xy)
     see = sight_map(grid, free, occupied, top, node)
     for margin in APPROACH_MARGINS:
