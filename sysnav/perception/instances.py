@@ -138,7 +138,8 @@ class InstanceFusion:
         for k, cells in enumerate(flat):
             label[cells] = k
         point_label = label[v * w + u]
-        order = np.argsort(point_label, kind="stable")
+        inside = np.flatnonzero(point_label >= 0)
+        order = inside[np.argsort(point_label[inside], kind="stable")]
         bounds = np.searchsorted(point_label[order], np.arange(len(detections) + 1))
         matched: set[str] = set()
         for k, det in enumerate(detections):
