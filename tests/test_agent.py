@@ -131,3 +131,18 @@ def test_semantic_frontier_describes_a_frontier_by_the_goal_glimpsed_near_it():
     queries = [r.context["candidates"] for r in reasoner.log.records if r.kind == "room_query"]
     glimpsed = [c for q in queries for c in q if "toilet" in c.get("glimpsed", {})]
     assert queries and glimpsed, queries
+
+
+def test_the_seen_cells_grow_by_a_sorted_merge_equal_to_a_union():
+    """The agent's seen cells (sorted, unique) take each panorama's cells by insertion; the
+    result is ``np.union1d``'s, duplicates and unsorted input included."""
+    from sysnav.agents.sysnav_agent import merge_sorted
+
+    rng = np.random.default_rng(0)
+    seen = np.zeros(0, dtype=np.int64)
+    for i in range(60):
+        cells = rng.integers(0, 10 ** 6 if i % 2 else 5000, rng.integers(0, 3000))
+        grown = merge_sorted(seen, cells)
+        assert np.array_equal(grown, np.union1d(seen, cells)), i
+        seen = grown
+    assert len(seen) > 40000

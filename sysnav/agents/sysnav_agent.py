@@ -34,6 +34,16 @@ from sysnav.scene.graph import ObjectNode
 from sysnav.types import Command, Goal, Observation
 
 
+def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.union1d(a, b)`` for ``a`` already sorted and unique (the cells seen so far): the new
+    cells are inserted where they belong instead of the whole union being sorted again."""
+    b = np.unique(b)
+    at = np.searchsorted(a, b)
+    new = at == len(a)
+    new[~new] = a[at[~new]] != b[~new]
+    return np.insert(a, at[new], b[new])
+
+
 @dataclass(frozen=True)
 class AgentConfig:
     early_stop: bool = True
@@ -109,7 +119,7 @@ class SysNavAgent:
         if self._seen_grid is not None and grid != self._seen_grid:
             self.seen = realign(self.seen, self._seen_grid, grid)
         self._seen_grid = grid
-        self.seen = np.union1d(self.seen, cells)
+        self.seen = merge_sorted(self.seen, cells)
 
     def _update_seen(self, obs: Observation) -> None:
         occ = self.perception.map
