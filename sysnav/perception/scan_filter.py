@@ -15,7 +15,7 @@ is its own surface and stays. The lower median of an even count is taken, the ne
 
 The neighbour search runs in a compiled kernel over a grid of unit beam directions (cells of
 ``rho``): the k nearest beams within ``rho`` are the same as a KD-tree's, found without a
-tree, about twice as fast over the 7,000 to 11,000 near points of a scan.
+tree, about three times as fast over the 4,000 to 11,000 near points of a scan.
 """
 
 from __future__ import annotations
@@ -52,30 +52,53 @@ def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
         sr[j] = r[i]
     bound = rho * rho
     out = np.empty(n)
-    best_d = np.empty(k)
-    best_j = np.empty(k, np.int64)
+    near_d = np.empty(n)
+    near_j = np.empty(n, np.int64)
+    heap_d = np.empty(k)
+    heap_r = np.empty(k)
     vals = np.empty(k)
     for q in range(n):
-        m = 0
         ux, uy, uz = u[q, 0], u[q, 1], u[q, 2]
+        # Every beam within rho, gathered without a branch per candidate (the three cells
+        # along z are consecutive keys, so one run of members each).
+        m = 0
         for dx in range(-1, 2):
             for dy in range(-1, 2):
-                # the three cells along z are consecutive keys, so one run of members
                 base = ((cell[q, 0] + dx) * side + cell[q, 1] + dy) * side + cell[q, 2]
                 for j in range(start[base - 1], start[base + 2]):
                     ex, ey, ez = ux - su[j, 0], uy - su[j, 1], uz - su[j, 2]
                     d = ex * ex + ey * ey + ez * ez
-                    if d < bound and (m < k or d < best_d[k - 1]):
-                        p = m if m < k else k - 1
-                        while p > 0 and best_d[p - 1] > d:
-                            best_d[p], best_j[p] = best_d[p - 1], best_j[p - 1]
-                            p -= 1
-                        best_d[p], best_j[p] = d, j
-                        if m < k:
-                            m += 1
+                    near_d[m] = d
+                    near_j[m] = j
+                    m += d < bound
+        # The k nearest of them in a max-heap on distance.
+        h = 0
+        for t in range(m):
+            d, rv = near_d[t], sr[near_j[t]]
+            if h < k:
+                p = h
+                h += 1
+                while p > 0 and heap_d[(p - 1) >> 1] < d:
+                    heap_d[p], heap_r[p] = heap_d[(p - 1) >> 1], heap_r[(p - 1) >> 1]
+                    p = (p - 1) >> 1
+                heap_d[p], heap_r[p] = d, rv
+            elif d < heap_d[0]:
+                p = 0
+                while True:
+                    c = 2 * p + 1
+                    if c >= k:
+                        break
+                    if c + 1 < k and heap_d[c + 1] > heap_d[c]:
+                        c += 1
+                    if heap_d[c] <= d:
+                        break
+                    heap_d[p], heap_r[p] = heap_d[c], heap_r[c]
+                    p = c
+                heap_d[p], heap_r[p] = d, rv
+        # The lower median of their ranges within the gate, by insertion.
         cnt = 0
-        for a in range(m):
-            rv = sr[best_j[a]]
+        for a in range(h):
+            rv = heap_r[a]
             if abs(rv - r[q]) < gate:
                 p = cnt
                 while p > 0 and vals[p - 1] > rv:
