@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from sysnav.embodiments import get_embodiment
-from sysnav.vocabulary import CONFUSABLE
 from sysnav.perception.instances import FusionConfig, InstanceFusion
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pipeline import Perception
@@ -19,6 +18,7 @@ from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
 from sysnav.types import Command, Pose
+from sysnav.vocabulary import CONFUSABLE
 
 from tests.conftest import cached_world
 from tests.worlds import box_room
@@ -241,3 +241,13 @@ def test_pixel_rays_invert_the_projection():
     pixel = 2 * np.pi / 1024
     assert np.abs(np.angle(np.exp(1j * (az - true_az)))).max() <= pixel
     assert np.abs(el - true_el).max() <= np.pi / 512
+
+
+def test_projection_ranges_are_the_row_norms_to_the_bit():
+    rng = np.random.default_rng(5)
+    for dtype in (np.float32, np.float64):
+        pts = rng.normal(0, 6, (50000, 3)).astype(dtype)
+        cam = Pose(0.3, -1.2, 1.1, 0.7)
+        _, _, r = project_to_panorama(pts, cam, 1024, 512)
+        want = np.linalg.norm(np.asarray(pts, dtype=np.float64) - [cam.x, cam.y, cam.z], axis=1)
+        assert np.array_equal(r, want)

@@ -103,7 +103,10 @@ class BaseAutonomy:
             return
         rel_z = scan[:, 2] - pose.z
         band = (rel_z >= occ.config.band_low) & (rel_z <= self.body.height)
-        off = np.abs(scan[:, :2] - [pose.x, pose.y]).max(axis=1)
+        # Two column differences in float64, as the subtraction of [x, y] gave, without a
+        # strided reduction over the scan.
+        off = np.maximum(np.abs(scan[:, 0] - np.float64(pose.x)),
+                         np.abs(scan[:, 1] - np.float64(pose.y)))
         close = band & (off <= self.config.denoise_radius)
         self._far = scan[band & (off > self.config.denoise_radius)
                          & (off <= self.config.local_window), :2]

@@ -154,6 +154,8 @@ class OccupancyMap:
         band = (rel_z >= c.band_low) & (rel_z <= c.band_high)
         floor = np.abs(rel_z) <= c.floor_tolerance
         low = (rel_z > c.floor_tolerance) & (rel_z < c.band_low)
+        # Every point's cell once; the floor, band, high and low subsets take theirs from it.
+        pr, pc = g.to_index(pts[:, :2])
         k = min(c.carve_rays, len(pts))
         pick = self.rng.choice(len(pts), size=k, replace=False) if k < len(pts) else \
             np.arange(len(pts))
@@ -167,7 +169,7 @@ class OccupancyMap:
         limit = np.array([ground_z, c.band_low + 0.1], dtype=kind)
         samples = _carve_samples(vec, origin, stop, ts, np.maximum(length, 1e-6), limit)
         r, cc = g.to_index(samples)
-        fr, fc = g.to_index(pts[floor, :2])
+        fr, fc = pr[floor], pc[floor]
         rr = cc2 = np.zeros(0, dtype=np.int64)
         if footprint_radius > 0:
             n = int(np.ceil(footprint_radius / g.resolution))
@@ -177,7 +179,7 @@ class OccupancyMap:
             rr, cc2 = r0 + dr[disc], c0 + dc[disc]
             inside = g.contains(rr, cc2)
             rr, cc2 = rr[inside], cc2[inside]
-        hr, hc = g.to_index(pts[band, :2])
+        hr, hc = pr[band], pc[band]
         # Only the window the scan touches is read and written: a building's map is millions
         # of cells, one scan's reach a few hundred thousand.
         rows = np.concatenate([r, fr, rr, hr])
@@ -204,10 +206,10 @@ class OccupancyMap:
         # looking up, a LiDAR mounted upright) would make every cell under it a wall.
         high = (rel_z > c.band_low) & (rel_z <= c.height_cap)
         if high.any():
-            tr, tc = g.to_index(pts[high, :2])
+            tr, tc = pr[high], pc[high]
             np.maximum.at(self.top, (tr, tc), rel_z[high])
         if low.any():
-            lr, lc = g.to_index(pts[low, :2])
+            lr, lc = pr[low], pc[low]
             cells, which = np.unique(lr * g.cols + lc, return_inverse=True)
             scan_max = np.zeros(len(cells), dtype=np.float32)
             np.maximum.at(scan_max, which, rel_z[low])
