@@ -148,7 +148,9 @@ class LocalPlanner:
         rot = np.array([[c, -s], [s, c]])
         rel_pts = (points - pose_xy) @ rot.T if len(points) else np.zeros((0, 2))
         near = rel_pts[(np.abs(rel_pts[:, 0]) < self.half) & (np.abs(rel_pts[:, 1]) < self.half)]
-        tree = cKDTree(near) if len(near) else None
+        # Built for one step's queries: an unbalanced tree builds in half the time and gives
+        # the same distances.
+        tree = cKDTree(near, balanced_tree=False, compact_nodes=False) if len(near) else None
         self.tree = tree
         goal = rot @ (carrot - pose_xy)
         dist_goal = float(np.linalg.norm(goal))
