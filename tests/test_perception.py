@@ -251,3 +251,32 @@ def test_projection_ranges_are_the_row_norms_to_the_bit():
         _, _, r = project_to_panorama(pts, cam, 1024, 512)
         want = np.linalg.norm(np.asarray(pts, dtype=np.float64) - [cam.x, cam.y, cam.z], axis=1)
         assert np.array_equal(r, want)
+
+
+def _carve_table(vec, origin, stop, ts, length, ground_z, limit):
+    """The beams' low samples as one table of every beam at every distance, written plainly:
+    the compiled walk must give the same samples, in the same order."""
+    frac = ts[None, :] / length[:, None]
+    sz = origin[2] + vec[:, 2:3] * frac
+    ok = (ts[None, :] < stop[:, None]) & (sz - ground_z <= limit)
+    sx = origin[0] + vec[:, 0:1] * frac
+    sy = origin[1] + vec[:, 1:2] * frac
+    return np.stack([sx[ok], sy[ok]], axis=-1)
+
+
+def test_the_carve_kernel_samples_the_beams_as_the_whole_table_does():
+    from sysnav.perception.mapping import _carve_samples
+
+    rng = np.random.default_rng(2)
+    for ground_z in (0.0, np.float64(0.013), np.float32(-0.02)):
+        vec = rng.normal(0, 3, (2000, 3)).astype(np.float32)
+        vec[:, 2] = rng.uniform(-1.0, 0.2, 2000).astype(np.float32)
+        origin = np.array([1.3, -0.7, 0.42], dtype=np.float32)
+        length = np.maximum(np.linalg.norm(vec[:, :2], axis=1), 1e-6)
+        stop = np.minimum(length - 0.075, 8.0)
+        ts = np.arange(0.0, 8.0, 0.04, dtype=np.float32)
+        kind = (np.zeros(1, dtype=np.float32) - ground_z).dtype
+        got = _carve_samples(vec, origin, stop, ts, length, np.array([ground_z, 0.4], dtype=kind))
+        want = _carve_table(vec, origin, stop, ts, length, ground_z, 0.4)
+        assert got.dtype == want.dtype and len(got) > 1000
+        assert np.array_equal(got, want)

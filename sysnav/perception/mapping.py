@@ -57,15 +57,7 @@ def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np
     beam is walked only to its own end, in the same float arithmetic as the whole-table
     form, so the samples are that form's, bit for bit."""
     n, m = vec.shape[0], ts.shape[0]
-    count = 0
-    for i in range(n):
-        for j in range(m):
-            if not ts[j] < stop[i]:
-                break
-            frac = ts[j] / length[i]
-            if origin[2] + vec[i, 2] * frac - ground_limit[0] <= ground_limit[1]:
-                count += 1
-    out = np.empty((count, 2), np.float32)
+    out = np.empty((n * m, 2), np.float32)
     k = 0
     for i in range(n):
         for j in range(m):
@@ -76,7 +68,7 @@ def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np
                 out[k, 0] = origin[0] + vec[i, 0] * frac
                 out[k, 1] = origin[1] + vec[i, 1] * frac
                 k += 1
-    return out
+    return out[:k]
 
 
 class OccupancyMap:
