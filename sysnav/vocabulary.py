@@ -124,7 +124,7 @@ def normalize(word: str) -> str:
 
 _SYNONYMS_SNAKE: dict[str, str] = {normalize(k): v for k, v in SYNONYMS.items()}
 _ROOM_SYNONYMS_SNAKE: dict[str, str] = {normalize(k): v for k, v in ROOM_SYNONYMS.items()}
-_ROOM_TYPES: frozenset[str] = frozenset(ROOM_PRESETS["any"] + ("corridor", "unknown"))
+_ROOM_TYPES: frozenset[str] = frozenset(ROOM_PRESETS["any"] + ("unknown",))
 
 
 def _singulars(snake: str) -> list[str]:
@@ -160,13 +160,12 @@ def canonical(word: str, objects: tuple[str, ...] = OBJECTS) -> str | None:
     any case or spacing), or None for a word the vocabulary does not know. A compound names
     its head noun, the last words, where the whole is unknown: ``double bed``, ``floor
     lamp`` and ``kitchen sink`` are a bed, a lamp and a sink."""
-    snake = normalize(word)
-    parts = snake.split("_")
-    for i in range(len(parts) - 1):
+    parts = normalize(word).split("_")
+    for i in range(len(parts)):
         found = _known("_".join(parts[i:]), objects)
         if found is not None:
             return found
-    return _known(parts[-1], objects) if parts[-1] else None
+    return None
 
 
 @functools.lru_cache(maxsize=4096)
@@ -174,6 +173,13 @@ def category(word: str) -> str:
     """The category ``word`` names: the canonical name where the vocabulary knows the word,
     else the word itself, normalized (an open-vocabulary category, matched as written)."""
     return canonical(word) or normalize(word)
+
+
+def colour(word: str) -> str | None:
+    """The palette colour ``word`` names (``grey`` is gray), or None for a word outside it."""
+    w = word.strip().lower()
+    w = COLOUR_SYNONYMS.get(w, w)
+    return w if w in COLOURS else None
 
 
 def room_type(word: str) -> str:

@@ -4,9 +4,9 @@ viewpoints the robot cannot reach are never offered, and following the plan cove
 from __future__ import annotations
 
 import itertools
-import math
 
 import numpy as np
+import pytest
 
 from sysnav.grid import GridSpec
 from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer, line_of_sight, tsp_order
@@ -168,15 +168,20 @@ def test_a_room_whose_way_in_runs_far_round_is_not_taken_for_covered():
     assert plan.cost > 18.0, "the tour's cost is the way round, not the 3 m through the wall"
 
 
-def test_line_of_sight_matches_marching_each_segment_in_world_units():
-    """The vectorised test against the plain reading of its rule: sample each segment every
+@pytest.mark.parametrize("aligned", [False, True])
+def test_line_of_sight_matches_marching_each_segment_in_world_units(aligned):
+    """The compiled walk against the plain reading of its rule: sample each segment every
     ``step``, convert each sample to its cell, and call the pair visible when every sample
-    off the end cell's neighbourhood lies on a free-or-unknown cell (or off the grid)."""
+    off the end cell's neighbourhood lies on a free-or-unknown cell (or off the grid).
+    ``aligned``: ends on cell corners and half-cells, where samples fall on cell
+    boundaries."""
     rng = np.random.default_rng(3)
     grid = GridSpec(-1.0, -2.0, 0.1, 60, 80)
     passable = rng.random(grid.shape) > 0.08
     a = rng.uniform([-1.5, -2.5], [7.5, 4.5], (400, 2))
     b = a + rng.uniform(-3.0, 3.0, (400, 2))
+    if aligned:
+        a, b = np.round(a / 0.1) * 0.1, np.round(b / 0.05) * 0.05
     step = 0.08
     n = max(2, int(np.ceil(np.linalg.norm(b - a, axis=1).max() / step)))
     want = []
@@ -184,7 +189,7 @@ def test_line_of_sight_matches_marching_each_segment_in_world_units():
         ok = True
         for t in np.linspace(0.0, 1.0, n)[1:-1]:
             s = p + (q - p) * t
-            if np.linalg.norm(s - q) < 0.15:
+            if np.linalg.norm(s - q) < grid.resolution * 1.5:
                 continue
             r, c = grid.to_index(s)
             if grid.contains(r, c) and not passable[r, c]:
@@ -194,35 +199,3 @@ def test_line_of_sight_matches_marching_each_segment_in_world_units():
     got = line_of_sight(passable, grid, a, b, step)
     assert got.tolist() == want
     assert 0.2 < np.mean(want) < 0.9
-
-
-def _whole_table_sight(passable: np.ndarray, grid: GridSpec, a: np.ndarray, b: np.ndarray,
-                       step: float) -> np.ndarray:
-    """Line of sight as one table of every pair's samples, written plainly: the compiled walk
-    must agree with it on every pair, boundary cells included."""
-    vec = b - a
-    n = max(2, int(math.ceil(np.linalg.norm(vec, axis=1).max() / step)))
-    ts = np.linspace(0.0, 1.0, n)[1:-1]
-    x = a[:, 0:1] + vec[:, 0:1] * ts[None]
-    y = a[:, 1:2] + vec[:, 1:2] * ts[None]
-    c = np.floor((x - grid.origin_x) / grid.resolution).astype(np.int32)
-    r = np.floor((y - grid.origin_y) / grid.resolution).astype(np.int32)
-    inside = grid.contains(r, c)
-    ok = passable[np.clip(r, 0, grid.rows - 1), np.clip(c, 0, grid.cols - 1)] | ~inside
-    dx, dy = x - b[:, 0:1], y - b[:, 1:2]
-    near_end = np.sqrt(dx * dx + dy * dy) < grid.resolution * 1.5
-    return np.all(ok | near_end, axis=1)
-
-
-def test_line_of_sight_walks_each_pair_as_the_whole_table_samples_it():
-    rng = np.random.default_rng(7)
-    for trial in range(6):
-        grid = GridSpec(-3.3, -1.7, 0.05, 120, 160)
-        passable = rng.random(grid.shape) > 0.02 * (trial + 1)
-        a = np.column_stack([rng.uniform(-4, 5.5, 3000), rng.uniform(-2, 4.6, 3000)])
-        b = a + rng.normal(0, 2.0, a.shape)
-        if trial % 2:
-            a, b = np.round(a / 0.05) * 0.05, np.round(b / 0.025) * 0.025
-        got = line_of_sight(passable, grid, a, b, 0.04)
-        assert np.array_equal(got, _whole_table_sight(passable, grid, a, b, 0.04)), trial
-        assert 0.05 < got.mean() < 0.95

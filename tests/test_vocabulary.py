@@ -27,7 +27,7 @@ from sysnav.reasoning.prior import PriorReasoner
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import Simulator, WorldScene
 from sysnav.sim.world_io import load_world, world_from_dict, world_to_dict, world_warnings
-from sysnav.types import Detection, Pose
+from sysnav.types import Detection, Goal, Pose
 
 START = (3.5, 2.5, 0.0)
 
@@ -72,10 +72,14 @@ def test_words_fold_onto_the_vocabulary_by_case_spacing_plural_synonym_and_head_
              "master bedroom": "bedroom", "bath room": "bathroom", "storage room": "storage",
              "sitting room": "living_room", "balcony": "balcony"}
     assert {w: V.room_type(w) for w in rooms} == rooms
+    assert (V.colour("Grey"), V.colour("silver"), V.colour("sparkly")) == ("gray", "gray", None)
 
 
 def test_the_loader_maps_categories_keeps_the_authors_words_and_writes_them_back():
-    world = world_from_dict(third_party_doc())
+    doc = third_party_doc()
+    doc["objects"][1]["color"] = "Grey"
+    world = world_from_dict(doc)
+    assert world.objects[1].color == "gray"
     assert [o.category for o in world.objects] == ["oven", "bookshelf", "counter", "tv_monitor"]
     assert [o.name for o in world.objects] == ["stove", "bookcase", "Kitchen counter", "TV"]
     assert world.rooms[0].type == "living_room" and world.rooms[0].label == "Living Room"
@@ -95,20 +99,17 @@ def test_every_synonym_of_a_goal_finds_the_object_the_world_calls_by_another(goa
     parsed = GoalParser(encoder).parse(goal)
     targets = GoalTruth(world).targets(parsed)
     assert len(targets) == 1, (goal, parsed)
-    result = _episode(world, goal, targets)
+    result = _episode(world, parsed, targets)
     assert result["success"], result
     assert result["stop_reason"] == "success"
 
 
-def _episode(world, goal_text: str, targets: list[str]) -> dict:
-    from sysnav.reasoning.embedding import shared_encoder
-
+def _episode(world, goal: Goal, targets: list[str]) -> dict:
     body = get_embodiment("wheeled")
     scene = WorldScene(world)
     agent = SysNavAgent(body, SimDetector(world, scene.mesh, "ideal", seed=5),
                         PriorReasoner(rooms="home"), AgentConfig(seed=5))
-    goal = GoalParser(shared_encoder()).parse(goal_text)
-    run = run_episode(scene, Episode("t", "w", START, goal_text, targets, 90.0), goal, agent,
+    run = run_episode(scene, Episode("t", "w", START, goal.text, targets, 90.0), goal, agent,
                       body, seed=5)
     return run.result
 
@@ -128,7 +129,7 @@ def test_an_unknown_category_loads_with_one_warning_and_is_found_as_written(enco
     assert goal.category == "aquarium"
     targets = GoalTruth(world).targets(goal)
     assert sorted(targets) == ["obj_4", "obj_5"]
-    assert _episode(world, "aquarium", targets)["success"]
+    assert _episode(world, goal, targets)["success"]
 
 
 class Recording:

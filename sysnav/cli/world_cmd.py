@@ -71,7 +71,7 @@ def _check(args: argparse.Namespace) -> int:
     world = load_world(Path(args.file), warn=False)
     problems = world_warnings(world)
     rooms = world.room_by_id()
-    problems += [f"room {rid} ({rooms[rid].label or rooms[rid].type}) is unreachable: {why}"
+    problems += [f"room {rid} ({rooms[rid].name}) is unreachable: {why}"
                  for rid, why in unreachable_rooms(world, get_embodiment(args.embodiment)).items()]
     print(f"{args.file}: {world.name}, {len(world.rooms)} rooms, {len(world.objects)} objects")
     for line in problems:

@@ -101,8 +101,8 @@ class GoalParser:
         cons: list[Constraint] = []
         while len(words) > 1:
             w = words[0]
-            colour = V.COLOUR_SYNONYMS.get(w, w)
-            if colour in V.COLOURS:
+            colour = V.colour(w)
+            if colour is not None:
                 cons.append(Constraint("attribute", colour, "color"))
             elif w in V.MATERIALS:
                 cons.append(Constraint("attribute", V.MATERIALS[w], "material"))
@@ -115,8 +115,8 @@ class GoalParser:
         part = _ARTICLE.sub("", part.strip().lower()).strip()
         if not part:
             raise GoalError(f"goal {goal_text!r}: empty constraint")
-        colour = V.COLOUR_SYNONYMS.get(part, part)
-        if colour in V.COLOURS:
+        colour = V.colour(part)
+        if colour is not None:
             return Constraint("attribute", colour, "color")
         if part in V.MATERIALS:
             return Constraint("attribute", V.MATERIALS[part], "material")
@@ -133,9 +133,9 @@ class GoalParser:
         if room is not None:
             return Constraint("room", room)
         words = part.split()
-        colour = V.COLOUR_SYNONYMS.get(words[0], words[0])
-        if colour in V.COLOURS and len(words) == 2 and words[1] in ("colour", "color",
-                                                                    "coloured", "colored"):
+        colour = V.colour(words[0])
+        if colour is not None and len(words) == 2 and words[1] in ("colour", "color",
+                                                                   "coloured", "colored"):
             return Constraint("attribute", colour, "color")
         raise GoalError(f"goal {goal_text!r}: cannot read the constraint {part!r} (expected a "
                         f"colour, a material, 'in the <room>' or '<on|near|next to|under> the "

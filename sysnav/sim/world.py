@@ -15,9 +15,6 @@ import shapely
 from shapely.geometry import Polygon, box
 from shapely.affinity import rotate, translate
 
-from sysnav.vocabulary import COLOURS
-
-
 
 @dataclass
 class Room:
@@ -29,6 +26,11 @@ class Room:
     polygon: list[tuple[float, float]]
     extra: dict[str, Any] = field(default_factory=dict)
     label: str = ""
+
+    @property
+    def name(self) -> str:
+        """The author's word for the room's type, else the type."""
+        return self.label or self.type
 
     @property
     def shape(self) -> Polygon:

@@ -22,7 +22,7 @@ from shapely.strtree import STRtree
 from sysnav.jsonio import Reader, read_json, write_json
 from sysnav.sim.world import (Door, Room, Wall, World, WorldObject, door_opening,
                               solid_wall_footprints)
-from sysnav.vocabulary import COLOUR_SYNONYMS, COLOURS, OBJECTS, category, normalize, room_type
+from sysnav.vocabulary import COLOURS, OBJECTS, category, colour, room_type
 
 WORLD_FORMAT = "sysnav-world/1"
 log = logging.getLogger("sysnav.world")
@@ -117,8 +117,7 @@ def world_from_dict(doc: Any, source: str = "<world>") -> World:
         color = o.get("color")
         if color is not None:
             rd.string(color, f"{p}.color")
-            folded = COLOUR_SYNONYMS.get(normalize(color), normalize(color))
-            color = folded if folded in COLOURS else color
+            color = colour(color) or color
         attrs = o.get("attributes", {})
         rd.obj(attrs, f"{p}.attributes")
         room = o.get("room")
@@ -148,7 +147,7 @@ def world_to_dict(world: World) -> dict[str, Any]:
         doc["source"] = world.source
     doc["wall_height"] = world.wall_height
     doc.update(world.extra)
-    doc["rooms"] = [{"id": r.id, "type": r.label or r.type,
+    doc["rooms"] = [{"id": r.id, "type": r.name,
                      "polygon": [list(p) for p in r.polygon], **r.extra} for r in world.rooms]
     doc["walls"] = [{"start": list(w.start), "end": list(w.end), "thickness": w.thickness,
                      "height": w.height, **w.extra} for w in world.walls]
