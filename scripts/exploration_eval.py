@@ -36,14 +36,10 @@ def run_world(job: tuple[int, float]) -> dict:
     seed, limit = job
     import torch
 
-    from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
-    from sysnav.embodiments import get_embodiment
+    from sysnav.eval.assemble import EvalSettings, assemble
     from sysnav.eval.episodes import Episode, EpisodeMaker
     from sysnav.eval.runner import run_episode
-    from sysnav.reasoning.goal import GoalParser
-    from sysnav.reasoning.prior import PriorReasoner
     from sysnav.sim.generator import generate_world
-    from sysnav.sim.sim_detector import SimDetector
     from sysnav.sim.simulator import WorldScene
 
     torch.set_num_threads(1)
@@ -51,13 +47,10 @@ def run_world(job: tuple[int, float]) -> dict:
     start = EpisodeMaker("wheeled").make([("w", world)], 1, seed, kinds=("plain",))[0].start
     goal_text = _absent_category(world).replace("_", " ")
     ep = Episode(f"explore-{seed}", "w", start, goal_text, [], limit)
-    body = get_embodiment("wheeled")
-    scene = WorldScene(world)
-    prior = PriorReasoner(rooms="home")
-    agent = SysNavAgent(body, SimDetector(world, scene.mesh, "realistic", seed=seed), prior,
-                        AgentConfig(seed=seed))
-    run = run_episode(scene, ep, GoalParser(prior.encoder).parse(goal_text), agent, body,
-                      seed=seed)
+    settings = EvalSettings(room_vocabulary="home")
+    parts = assemble(WorldScene(world), ep, settings, seed)
+    body = parts.body
+    run = run_episode(parts, ep, seed=seed)
     traj = np.asarray(run.sim.trajectory)
 
     xmin, ymin, xmax, ymax = world.bounds()
@@ -70,9 +63,10 @@ def run_world(job: tuple[int, float]) -> dict:
         if o.bottom < body.camera_height < o.top:
             draw(sight, grid, o.footprint())
     covered = np.zeros(grid.rows * grid.cols, dtype=bool)
+    d_cover = settings.config.exploration.d_cover
     pano_rows = traj[np.r_[True, np.diff(np.floor(traj[:, 0])) > 0]]
     for _, x, y, _ in pano_rows:
-        covered[coverage_cells(grid, sight, (x, y), agent.config.d_cover, 360)] = True
+        covered[coverage_cells(grid, sight, (x, y), d_cover, 360)] = True
     covered = covered.reshape(grid.shape)
     rooms = []
     for room in world.rooms:

@@ -17,13 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
+from sysnav.agents.config import SysNavConfig
+from sysnav.eval.assemble import EvalSettings
 from sysnav.eval.episodes import EpisodeMaker
 from sysnav.eval.executors import LocalExecutor
-from sysnav.eval.job import EvalJob, EvalSettings
+from sysnav.eval.job import EvalJob
 from sysnav.sim.generator import generate_world
 from sysnav.sim.world_io import world_to_dict
 
-VARIANTS = {"default": {}, "no-early-stop": {"early_stop": False},
+VARIANTS = {"default": {},
+            "no-early-stop": {"config": SysNavConfig().with_overrides(
+                ["room_policy.early_stop=false"])},
             "oracle": {"reasoner": "oracle"}}
 
 

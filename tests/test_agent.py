@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sysnav.agents.frontier import SemanticFrontierAgent
-from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.agents.registry import make_agent
 from sysnav.embodiments import get_embodiment
+from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode
 from sysnav.eval.runner import run_episode
 from sysnav.perception.projection import project_to_panorama
@@ -66,37 +66,38 @@ def _run(world, goal_text: str, targets: list[str], detector_for, limit: float):
     scene = WorldScene(world)
     reasoner = PriorReasoner(rooms="home")
     detector = detector_for(SimDetector(world, scene.mesh, "ideal", seed=3), body)
-    agent = SysNavAgent(body, detector, reasoner, AgentConfig(seed=3))
+    agent = make_agent("sysnav", body, detector, reasoner, seed=3)
     goal = GoalParser(shared_encoder()).parse(goal_text)
-    run = run_episode(scene, Episode("t", "w", START, goal_text, targets, limit), goal, agent,
-                      body, seed=3)
-    return run.result, agent
+    run = run_episode(Assembled(scene, body, goal, agent, reasoner),
+                      Episode("t", "w", START, goal_text, targets, limit), seed=3)
+    return run.result, agent.artifacts()
 
 
 def test_a_confident_detection_on_a_bare_wall_is_rejected_close_up_not_stopped_at():
     chair = WorldObject("obj_0", "chair", (3.0, 0.6, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
     camera = Pose(START[0], START[1], get_embodiment("wheeled").camera_height, START[2])
-    result, agent = _run(box_room(6.0, 4.0, objects=[chair]), "mirror", [],
-                         lambda d, body: wall_ghost(d, camera), 60.0)
-    events = [e for _, e in agent.log.events]
+    result, art = _run(box_room(6.0, 4.0, objects=[chair]), "mirror", [],
+                       lambda d, body: wall_ghost(d, camera), 60.0)
+    events = [e for _, e in art.events]
     assert any(e.startswith("target candidate") for e in events), events
     assert any(e.startswith("reject") and "close up" in e for e in events), events
-    assert result["stop_reason"] != "success" and agent.stop_reason != "stopped", events
+    assert result.stop_reason != "success" and art.stop_reason != "stopped", events
 
 
 def test_a_real_target_is_confirmed_and_stopped_at_within_reach():
     chair = WorldObject("obj_0", "chair", (4.5, 1.0, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
-    result, agent = _run(box_room(6.0, 4.0, objects=[chair]), "chair", ["obj_0"],
-                         lambda d, body: d, 60.0)
-    events = [e for _, e in agent.log.events]
-    assert result["success"], (result, events)
-    assert events[-1] == "stop at " + agent.target
+    result, art = _run(box_room(6.0, 4.0, objects=[chair]), "chair", ["obj_0"],
+                       lambda d, body: d, 60.0)
+    events = [e for _, e in art.events]
+    assert result.success, (result, events)
+    assert events[-1] == "stop at " + art.target
+    assert art.mode == "done" and art.stop_reason == "stopped"
 
 
-def _glimpse_run(agent_cls):
-    """``agent_cls`` in ``two_rooms_world`` for 20 s, after a goal "toilet" glimpsed once
+def _glimpse_run(agent_name: str):
+    """The ``agent_name`` agent in ``two_rooms_world`` for 20 s, after a goal "toilet" glimpsed once
     through the door from the start."""
     start = Pose(1.5, 2.0, get_embodiment("wheeled").camera_height, 0.0)
     body = get_embodiment("wheeled")
@@ -104,30 +105,30 @@ def _glimpse_run(agent_cls):
     scene = WorldScene(world)
     reasoner = PriorReasoner(rooms="home")
     detector = far_glimpse(SimDetector(world, scene.mesh, "ideal", seed=3), start)
-    agent = agent_cls(body, detector, reasoner, AgentConfig(seed=3))
+    agent = make_agent(agent_name, body, detector, reasoner, seed=3)
     goal = GoalParser(shared_encoder()).parse("toilet")
-    run = run_episode(scene, Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), goal,
-                      agent, body, seed=3)
-    assert run.result["stop_reason"] != "error", run.result
-    return agent, reasoner
+    run = run_episode(Assembled(scene, body, goal, agent, reasoner),
+                      Episode("t", "w", (1.5, 2.0, 0.0), "toilet", [], 20.0), seed=3)
+    assert run.result.stop_reason != "error", run.result
+    return agent.artifacts(), reasoner
 
 
 def test_a_goal_glimpsed_once_through_a_door_is_put_to_the_reasoner_as_room_evidence():
     """The glimpse is never confirmed, so it makes no object node; the room it lies in is
     still asked about, with the glimpse, and the prior switches to that room for it."""
-    agent, reasoner = _glimpse_run(SysNavAgent)
-    assert not any(o.category == "toilet" for o in agent.builder.graph.objects.values())
+    art, reasoner = _glimpse_run("sysnav")
+    assert not any(o.category == "toilet" for o in art.scene_graph.objects.values())
     asked = [r for r in reasoner.log.records if r.kind == "early_stop"
              and "toilet" in r.context["new"].get("glimpsed", {})]
     assert asked, [r.context for r in reasoner.log.records if r.kind == "early_stop"]
     assert asked[0].answer["switch"], asked[0].answer
-    events = [e for _, e in agent.log.events]
+    events = [e for _, e in art.events]
     assert any(e.startswith("early stop: switch") for e in events), events
 
 
 def test_semantic_frontier_describes_a_frontier_by_the_goal_glimpsed_near_it():
     """The VLM-like baseline gets the same glimpse, on the frontier it lies beyond."""
-    _, reasoner = _glimpse_run(SemanticFrontierAgent)
+    _, reasoner = _glimpse_run("semantic-frontier")
     queries = [r.context["candidates"] for r in reasoner.log.records if r.kind == "room_query"]
     glimpsed = [c for q in queries for c in q if "toilet" in c.get("glimpsed", {})]
     assert queries and glimpsed, queries
@@ -136,7 +137,7 @@ def test_semantic_frontier_describes_a_frontier_by_the_goal_glimpsed_near_it():
 def test_the_seen_cells_grow_by_a_sorted_merge_equal_to_a_union():
     """The agent's seen cells (sorted, unique) take each panorama's cells by insertion; the
     result is ``np.union1d``'s, duplicates and unsorted input included."""
-    from sysnav.agents.sysnav_agent import merge_sorted
+    from sysnav.agents.rooms import merge_sorted
 
     rng = np.random.default_rng(0)
     seen = np.zeros(0, dtype=np.int64)

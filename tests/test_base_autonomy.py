@@ -339,15 +339,15 @@ def test_a_replan_that_lengthens_the_route_restarts_the_progress_check():
     nav.set_waypoint(np.array([6.0, 1.2]))
     nav._replan(occ, obs.pose, 0.0)
     straight = nav._remaining(obs.pose)
-    nav._progress = [(0.0, straight), (0.5, straight)]
+    nav.progress.samples = [(0.0, straight), (0.5, straight)]
     nav._replan(occ, obs.pose, 1.0)
-    assert len(nav._progress) == 2
+    assert len(nav.progress.samples) == 2
     wall = np.array([[3.5, y] for y in np.arange(0.0, 1.6, 0.025)])
     r, c = occ.grid.to_index(wall)
     occ.logodds[r, c] = occ.config.clamp
     nav._replan(occ, obs.pose, 2.0)
     assert nav.path is not None and nav._remaining(obs.pose) > straight + 0.3
-    assert nav._progress == []
+    assert nav.progress.samples == []
 
 
 def test_the_local_obstacles_beside_a_wall_stand_where_its_face_is():

@@ -57,3 +57,20 @@ def test_run_with_a_world_file_and_bad_inputs(tmp_path):
     episode = json.loads((tmp_path / "r" / "episode.json").read_text())
     assert episode["stop_reason"] in ("success", "wrong_object", "time_limit", "gave_up")
     assert episode["shortest_path_m"] is not None
+
+
+def test_run_chooses_the_agent_and_records_its_settings(tmp_path):
+    w = tmp_path / "w.json"
+    save_world(cached_world("apartment", 11, 7), w)
+    out = tmp_path / "f"
+    res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--start", "4.35,9.85,1.3",
+                 "--time-limit", "20", "--agent", "frontier", "--set",
+                 "exploration.d_cover=4.0", "--quiet", "--out", str(out))
+    assert res.returncode == 0, res.stderr[-2000:]
+    episode = json.loads((out / "episode.json").read_text())
+    assert episode["agent"] == "frontier" and episode["stop_reason"] != "error"
+    assert episode["settings"]["agent"] == "frontier"
+    assert episode["settings"]["config"]["exploration"]["d_cover"] == 4.0
+    bad = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--set", "nope=1",
+                 "--out", str(tmp_path / "b"))
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

@@ -15,7 +15,7 @@ from sysnav.errors import FormatError
 from sysnav.eval.episodes import (EpisodeMaker, goal_candidates, load_episodes,
                                   make_episodes_file)
 from sysnav.eval.metrics import spl, spt
-from sysnav.eval.scoring import EpisodeScorer
+from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import visible_from
 from sysnav.sim.world_io import save_world

@@ -19,7 +19,8 @@ import pytest
 import sysnav as sysnav_pkg
 from sysnav.eval.episodes import EpisodeMaker, load_episodes, save_episodes
 from sysnav.eval.executors import LocalExecutor
-from sysnav.eval.job import EvalJob, EvalSettings
+from sysnav.eval.assemble import EvalSettings
+from sysnav.eval.job import EvalJob
 from sysnav.eval.results import ResultsLog, read_results
 from sysnav.eval.suites import SUITES, materialise
 from sysnav.grid import GridSpec
@@ -104,6 +105,28 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
                 ["--episodes", str(eps), "--executor", "spark"]):
         r = sysnav("eval", *bad, "--out", str(tmp_path / "bad"))
         assert r.returncode == 2 and "Traceback" not in r.stderr, (bad, r.stderr)
+
+
+def test_run_json_holds_the_whole_config_and_rerun_repeats_the_run(tmp_path):
+    eps = short_episodes(tmp_path, 2, limit=6.0)
+    out, again = tmp_path / "out", tmp_path / "again"
+    res = sysnav("eval", "--episodes", str(eps), "--agent", "semantic-frontier", "--set",
+                 "exploration.d_cover=4.0", "--set", "agent.plan_period=1.5", "--out", str(out),
+                 "--quiet", "--no-pictures")
+    assert res.returncode == 0, res.stderr[-2000:]
+    run = json.loads((out / "run.json").read_text())
+    config = run["settings"]["config"]
+    assert config["exploration"]["d_cover"] == 4.0 and config["agent"]["plan_period"] == 1.5
+    assert {"scene", "exploration", "room_policy", "map", "fusion", "autonomy", "planner",
+            "local_planner", "agent"} <= set(config)
+    assert "Config: agent.plan_period=1.5, exploration.d_cover=4.0" in \
+        (out / "report.md").read_text()
+    res = sysnav("eval", "--rerun", str(out / "run.json"), "--out", str(again), "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert json.loads((again / "run.json").read_text())["settings"] == run["settings"]
+    assert stable(lines(again / "results.jsonl")) == stable(lines(out / "results.jsonl"))
+    bad = sysnav("eval", "--rerun", str(eps), "--out", str(tmp_path / "bad"))
+    assert bad.returncode == 2 and "not a sysnav-eval-run/1 file" in bad.stderr
 
 
 def _eval_until(eps: Path, out: Path, lines_written: int) -> subprocess.Popen:

@@ -11,10 +11,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from sysnav.agents.frontier import FrontierAgent
-from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.agents.registry import make_agent
 from sysnav.control.motion import as_discrete
 from sysnav.embodiments import get_embodiment
+from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode, load_episodes
 from sysnav.eval.runner import run_episode
 from sysnav.eval.suites import SUITES, materialise
@@ -103,26 +103,27 @@ def test_velocity_commands_become_habitat_actions():
     assert as_discrete(Command(vx=0.2, wz=0.1), wheeled) == Command(vx=0.2, wz=0.1)
 
 
-def _run(agent_cls, goal_text: str, targets: list[str], objects, start, limit: float):
+def _run(agent_name: str, goal_text: str, targets: list[str], objects, start, limit: float):
     world = box_room(8.0, 5.0, objects=objects)
     body = get_embodiment("habitat")
     scene = WorldScene(world)
-    agent = agent_cls(body, SimDetector(world, scene.mesh, "ideal", seed=2),
-                      PriorReasoner(rooms="home"), AgentConfig(seed=2))
+    reasoner = PriorReasoner(rooms="home")
+    agent = make_agent(agent_name, body, SimDetector(world, scene.mesh, "ideal", seed=2),
+                       reasoner, seed=2)
     goal = GoalParser(shared_encoder()).parse(goal_text)
-    run = run_episode(scene, Episode("h", "w", start, goal_text, targets, limit), goal, agent,
-                      body, seed=2)
-    return run, agent
+    run = run_episode(Assembled(scene, body, goal, agent, reasoner),
+                      Episode("h", "w", start, goal_text, targets, limit), seed=2)
+    return run, agent.artifacts()
 
 
 def test_sysnav_looks_round_and_finds_a_chair_behind_it_with_discrete_actions():
     chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
-    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [chair], (1.5, 2.5, math.pi), 150.0)
-    events = [e for _, e in agent.log.events]
-    assert run.result["success"], (run.result, events)
-    assert run.result["collisions"] == 0
-    assert run.result["steps"] <= 150
+    run, agent = _run("sysnav", "chair", ["obj_0"], [chair], (1.5, 2.5, math.pi), 150.0)
+    events = [e for _, e in agent.events]
+    assert run.result.success, (run.result, events)
+    assert run.result.collisions == 0
+    assert run.result.steps <= 150
     turned = np.unwrap([p[3] for p in run.sim.trajectory])
     assert turned.max() - turned.min() > math.radians(150)
 
@@ -130,9 +131,9 @@ def test_sysnav_looks_round_and_finds_a_chair_behind_it_with_discrete_actions():
 def test_the_frontier_baseline_runs_the_habitat_profile_too():
     chair = WorldObject("obj_0", "chair", (6.5, 1.0, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
-    run, _ = _run(FrontierAgent, "chair", ["obj_0"], [chair], (1.5, 2.5, 0.0), 150.0)
-    assert run.result["stop_reason"] != "error", run.result
-    assert run.result["success"], run.result
+    run, _ = _run("frontier", "chair", ["obj_0"], [chair], (1.5, 2.5, 0.0), 150.0)
+    assert run.result.stop_reason != "error", run.result
+    assert run.result.success, run.result
 
 
 def test_the_habitat_suite_is_habitat_objectnav(tmp_path):
@@ -149,9 +150,9 @@ def test_a_first_frame_with_no_depth_does_not_stop_the_agent():
     # frame holds no point, and the map must start all the same.
     chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
-    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [chair], (0.4, 2.5, math.pi), 60.0)
-    assert run.result["stop_reason"] != "error", run.result.get("traceback")
-    assert run.result["success"], run.result
+    run, agent = _run("sysnav", "chair", ["obj_0"], [chair], (0.4, 2.5, math.pi), 60.0)
+    assert run.result.stop_reason != "error", run.result.traceback
+    assert run.result.success, run.result
 
 
 def test_a_habitat_viewpoint_keeps_the_camera_view_as_its_image():
@@ -176,12 +177,12 @@ def test_a_bump_into_what_the_camera_cannot_see_is_mapped_and_driven_round():
                         "room_0")
     chair = WorldObject("obj_0", "chair", (6.5, 2.5, 0.45), (0.5, 0.5, 0.9), 0.0, "red", {},
                         "room_0")
-    run, agent = _run(SysNavAgent, "chair", ["obj_0"], [crate, chair], (1.1, 2.5, 0.0), 120.0)
-    assert run.result["success"], (run.result, agent.log.events)
-    assert 1 <= run.result["collisions"] <= 3, run.result
-    occ = agent.perception.map
+    run, agent = _run("sysnav", "chair", ["obj_0"], [crate, chair], (1.1, 2.5, 0.0), 120.0)
+    assert run.result.success, (run.result, agent.events)
+    assert 1 <= run.result.collisions <= 3, run.result
+    occ = agent.map
     r, c = occ.grid.to_index(np.column_stack([np.linspace(1.28, 1.65, 8), np.full(8, 2.5)]))
-    assert occ.blocked(agent.body)[r, c].any()
+    assert occ.blocked(get_embodiment("habitat"))[r, c].any()
 
 
 def test_a_target_between_two_reachable_headings_gets_a_step_not_endless_turns():

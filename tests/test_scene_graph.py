@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import map_tour, room_tour
@@ -20,7 +21,7 @@ from sysnav.sim.world import Door, Room, Wall, World
 from sysnav.types import Pose
 
 from tests.conftest import cached_world
-from tests.worlds import box_room, two_rooms_world
+from tests.worlds import two_rooms_world
 
 
 def _scan(sim, occ, body, pose):
@@ -125,7 +126,7 @@ def test_a_viewpoint_is_added_past_d_cover_and_not_before():
         obs = _scan(sim, occ, body, Pose(float(x), 1.2, 0.0, 0.0))
         if builder.maybe_add_viewpoint(obs.pose, obs.panorama, occ) is not None:
             added.append(float(x))
-    d = builder.config.d_cover
+    d = builder.d_cover
     assert added[0] == 2.0
     gaps = np.diff(added)
     assert len(added) >= 3
@@ -227,3 +228,32 @@ def test_room_masks_follow_the_map_when_it_grows():
     assert m.shape == grown.shape and m.sum() == 2
     r, c = np.nonzero(m)
     assert np.allclose(grown.to_world(r, c), builder.grid.to_world(rows, cols))
+
+
+def test_the_graph_guards_its_nodes_and_says_what_changed():
+    from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph
+
+    g = SceneGraph()
+    g.rooms["room_0"] = RoomNode("room_0", np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
+    for i in (0, 1):
+        g.objects[f"obj_{i}"] = ObjectNode(f"obj_{i}", "chair", 0.9, (i, 0.0, 0.4),
+                                           (0.5, 0.5, 0.8), room="room_0")
+    g.mark("room_0", "obj_0", "obj_1")
+    assert g.take_changes() == {"room_0", "obj_0", "obj_1"} and g.take_changes() == set()
+    g.set_room_state("room_0", "exploring")
+    g.set_room_state("room_0", "exploring")
+    g.set_attribute("obj_1", "color", "red")
+    assert g.take_changes() == {"room_0", "obj_1"}
+    g.relate("obj_0", "obj_1", "near")
+    g.reject("obj_0")
+    assert g.relations == {("obj_0", "obj_1"): "near"} and g.objects["obj_0"].rejected
+    assert [o.id for o in g.objects_in("room_0")] == ["obj_1"]
+    assert g.take_changes() == {"obj_0", "obj_1"}
+    with pytest.raises(ValueError, match="room state 'done'"):
+        g.set_room_state("room_0", "done")
+    with pytest.raises(KeyError, match="room_9"):
+        g.set_room_type("room_9", "kitchen", 0.8)
+    with pytest.raises(KeyError, match="obj_7"):
+        g.relate("obj_0", "obj_7", "near")
+    with pytest.raises(ValueError):
+        g.relate("obj_0", "obj_0", "near")

@@ -9,7 +9,6 @@ import pytest
 import shapely
 
 from sysnav.embodiments import get_embodiment
-from sysnav.sim.mesh import COLOUR_RGB
 from sysnav.sim.sensors import PanoramaSpec, panorama_angles, panorama_pixel
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import geodesic_field, traversability

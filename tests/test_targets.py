@@ -109,13 +109,13 @@ def test_a_candidate_with_no_way_to_it_is_put_off_then_rejected():
     targets = TargetManager(reasoner=None, goal=Goal("cup", text="cup"))
     assert not targets.release(0.0), "nothing put off yet"
     for k in range(MAX_DEFERS - 1):
-        assert targets.defer(node, t=10.0 * k)
+        assert targets.defer(graph, node, t=10.0 * k)
         assert targets.candidates(graph, 10.0 * k + 1.0) == [], "put off for a while"
         assert targets.candidates(graph, 10.0 * k + 9.0) == [node], "then tried again"
-    targets.defer(node, t=50.0)
+    targets.defer(graph, node, t=50.0)
     assert targets.release(51.0), "nothing else left to do: try it now"
     assert targets.candidates(graph, 51.0) == [node]
-    assert not targets.defer(node, t=100.0)
+    assert not targets.defer(graph, node, t=100.0)
     assert node.rejected and targets.candidates(graph, 1e9) == []
 
 

@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 
 from sysnav import vocabulary as V
-from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
+from sysnav.agents.registry import make_agent
 from sysnav.cli.main import main
 from sysnav.embodiments import get_embodiment
+from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode, GoalTruth
 from sysnav.eval.runner import run_episode
 from sysnav.perception.pipeline import Perception
@@ -107,11 +108,12 @@ def test_every_synonym_of_a_goal_finds_the_object_the_world_calls_by_another(goa
 def _episode(world, goal: Goal, targets: list[str]) -> dict:
     body = get_embodiment("wheeled")
     scene = WorldScene(world)
-    agent = SysNavAgent(body, SimDetector(world, scene.mesh, "ideal", seed=5),
-                        PriorReasoner(rooms="home"), AgentConfig(seed=5))
-    run = run_episode(scene, Episode("t", "w", START, goal.text, targets, 90.0), goal, agent,
-                      body, seed=5)
-    return run.result
+    reasoner = PriorReasoner(rooms="home")
+    agent = make_agent("sysnav", body, SimDetector(world, scene.mesh, "ideal", seed=5),
+                       reasoner, seed=5)
+    run = run_episode(Assembled(scene, body, goal, agent, reasoner),
+                      Episode("t", "w", START, goal.text, targets, 90.0), seed=5)
+    return run.result.to_dict()
 
 
 def test_an_unknown_category_loads_with_one_warning_and_is_found_as_written(encoder, tmp_path,

@@ -31,16 +31,20 @@ RUN_FORMAT = "sysnav-eval-run/1"
 def register(sub: argparse._SubParsersAction) -> None:
     from sysnav.agents.registry import AGENTS
     from sysnav.embodiments import EMBODIMENTS
-    from sysnav.eval.job import DETECTOR_PRESETS, REASONERS
+    from sysnav.eval.assemble import DETECTOR_PRESETS, REASONERS
     from sysnav.eval.suites import SUITES
 
     p = sub.add_parser("eval", help="evaluate an agent over an episodes file or a suite")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--episodes", metavar="FILE", help="a sysnav-episodes/1 file")
     src.add_argument("--suite", choices=sorted(SUITES), help="a named, generated suite")
-    p.add_argument("--agent", default="sysnav", choices=list(AGENTS))
-    p.add_argument("--reasoner", default="prior", choices=list(REASONERS))
-    p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
+    src.add_argument("--rerun", metavar="RUN_JSON",
+                     help="the episodes, settings and config of an earlier run's run.json "
+                          "(options given here, such as --limit, --workers, --out, apply)")
+    p.add_argument("--agent", default=None, choices=list(AGENTS), help="default: sysnav")
+    p.add_argument("--reasoner", default=None, choices=list(REASONERS), help="default: prior")
+    p.add_argument("--detector", default=None, choices=list(DETECTOR_PRESETS),
+                   help="default: realistic")
     p.add_argument("--embodiment", default=None, choices=list(EMBODIMENTS),
                    help="default: the suite's, else wheeled; habitat is the Habitat profile "
                         "(discrete actions, pinhole RGB-D alone)")
@@ -52,7 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output folder (default: runs/eval-NAME-AGENT)")
     p.add_argument("--resume", action="store_true", help="skip episodes already finished")
     p.add_argument("--limit", type=int, default=None, help="only the first N episodes")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=None, help="default: 0")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a config value, e.g. exploration.d_cover=4.5 (repeatable)")
     p.add_argument("--episode-timeout", type=float, default=1800.0,
                    help="wall-clock seconds before an episode's worker is killed")
     p.add_argument("--no-pictures", action="store_true",
@@ -148,45 +154,97 @@ def _hms(s: float) -> str:
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
+def _read_run(path: Path) -> dict[str, Any]:
+    """An earlier run's ``run.json``, checked enough to run it again."""
+    try:
+        run = json.loads(path.read_text())
+    except OSError as exc:
+        raise SysNavInputError(f"--rerun {path}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise SysNavInputError(f"--rerun {path}: not JSON ({exc.msg}, line {exc.lineno})") \
+            from None
+    if not isinstance(run, dict) or run.get("format") != RUN_FORMAT:
+        raise SysNavInputError(f"--rerun {path}: not a {RUN_FORMAT} file")
+    for key in ("source", "settings"):
+        if key not in run:
+            raise SysNavInputError(f"--rerun {path}: no {key!r}")
+    return run
+
+
+def _settings(args: argparse.Namespace, base, body: str, vocabulary: str):
+    """The settings from the options given, on top of ``base`` (the defaults, or the run
+    being re-run), the suite's body and room vocabulary filling what is not given."""
+    from dataclasses import replace
+
+    def pick(given, default):
+        return default if given is None else given
+
+    config = base.config
+    if args.no_early_stop:
+        config = config.with_overrides(["room_policy.early_stop=false"])
+    return replace(base, agent=pick(args.agent, base.agent),
+                   reasoner=pick(args.reasoner, base.reasoner),
+                   detector=pick(args.detector, base.detector),
+                   embodiment=pick(args.embodiment, body),
+                   room_vocabulary=pick(args.room_vocabulary, vocabulary),
+                   seed=pick(args.seed, base.seed),
+                   pictures=base.pictures and not args.no_pictures,
+                   vlm_base_url=pick(args.vlm_base_url, base.vlm_base_url),
+                   vlm_model=pick(args.vlm_model, base.vlm_model),
+                   config=config.with_overrides(args.set))
+
+
 def _eval(args: argparse.Namespace) -> int:
     from sysnav.eval.episodes import load_episodes
     from sysnav.eval.executors import make_executor
-    from sysnav.eval.job import EvalJob, EvalSettings
+    from sysnav.eval.assemble import EvalSettings
+    from sysnav.eval.job import EvalJob
     from sysnav.eval.metrics import summarise
     from sysnav.eval.report import write_report
     from sysnav.eval.results import ResultsLog, read_results
-    from sysnav.eval.suites import get_suite, materialise
+    from sysnav.eval.suites import SUITES, get_suite, materialise
 
     if args.limit is not None and args.limit <= 0:
         raise SysNavInputError(f"--limit must be positive, got {args.limit}")
     if args.workers < 1:
         raise SysNavInputError(f"--workers must be at least 1, got {args.workers}")
+    base_settings, limit = EvalSettings(), args.limit
+    if args.rerun:
+        earlier = _read_run(Path(args.rerun))
+        base_settings = EvalSettings.from_dict(earlier["settings"])
+        limit = limit or earlier.get("limit")
+        if earlier["source"] in SUITES:
+            args.suite = earlier["source"]
+        else:
+            args.episodes = earlier.get("episodes_file") or earlier["source"]
     if args.suite:
         suite = get_suite(args.suite)
-        if not args.quiet:
-            print(f"suite {suite.key}: {suite.description}", file=sys.stderr)
-        path = materialise(suite)
         source, vocabulary, body = suite.key, suite.room_vocabulary, suite.embodiment
     else:
         path = Path(args.episodes)
         source, vocabulary, body = str(path.resolve()), "any", "wheeled"
+    if args.rerun:
+        vocabulary, body = base_settings.room_vocabulary, base_settings.embodiment
+    settings = _settings(args, base_settings, body, vocabulary)
+    if args.suite:
+        if not args.quiet:
+            print(f"suite {suite.key}: {suite.description}", file=sys.stderr)
+        path = materialise(suite)
     episodes = load_episodes(path)
-    if args.limit:
-        episodes = episodes[:args.limit]
-    out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{args.agent}")
-    settings = EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment or body,
-                            args.room_vocabulary or vocabulary, not args.no_early_stop,
-                            args.seed, not args.no_pictures, args.vlm_base_url, args.vlm_model)
-    if args.reasoner == "vlm":
+    if limit:
+        episodes = episodes[:limit]
+    out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{settings.agent}")
+    if settings.reasoner == "vlm":
         from sysnav.reasoning.vlm import VLMConfig
         try:
-            VLMConfig.from_env(args.vlm_base_url, args.vlm_model)
+            VLMConfig.from_env(settings.vlm_base_url, settings.vlm_model)
         except ValueError as exc:
             raise SysNavInputError(str(exc)) from None
     out.mkdir(parents=True, exist_ok=True)
     _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
                                   "episodes_file": str(Path(path).resolve()),
-                                  "settings": settings.to_dict(), "code": _code_version()},
+                                  "limit": limit, "settings": settings.to_dict(),
+                                  "code": _code_version()},
                args.resume)
     log = ResultsLog(out / "results.jsonl", args.resume)
     base = Path(path).resolve().parent
@@ -206,7 +264,7 @@ def _eval(args: argparse.Namespace) -> int:
     ids = {e.id for e in episodes}
     already = len(ids & log.done)
     if not args.quiet:
-        print(f"{len(episodes)} episodes ({already} already done), agent {args.agent}, "
+        print(f"{len(episodes)} episodes ({already} already done), agent {settings.agent}, "
               f"{args.workers} worker(s), executor {args.executor} -> {out}/", file=sys.stderr)
     progress = _Progress(len(episodes), already, args.quiet)
 

@@ -30,12 +30,18 @@ def _start(text: str) -> tuple[float, float, float]:
 
 
 def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
+    from sysnav.agents.registry import AGENTS
     from sysnav.embodiments import EMBODIMENTS
+    from sysnav.eval.assemble import DETECTOR_PRESETS, REASONERS
+    p.add_argument("--agent", default="sysnav", choices=list(AGENTS),
+                   help="the mid level: SysNav's rooms or a frontier baseline")
     p.add_argument("--embodiment", default="wheeled", choices=list(EMBODIMENTS),
                    help="habitat: the Habitat profile (discrete actions, pinhole RGB-D alone)")
-    p.add_argument("--reasoner", default="prior", choices=["prior", "vlm", "oracle"])
-    p.add_argument("--detector", default="realistic", choices=["ideal", "realistic", "hard"])
+    p.add_argument("--reasoner", default="prior", choices=list(REASONERS))
+    p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a config value, e.g. exploration.d_cover=4.5 (repeatable)")
     p.add_argument("--vlm-base-url", default=None)
     p.add_argument("--vlm-model", default=None)
     p.add_argument("--seed", type=int, default=0)
@@ -60,32 +66,35 @@ def register(sub: argparse._SubParsersAction) -> None:
     demo.set_defaults(handler=_demo)
 
 
+def settings_from(args: argparse.Namespace):
+    """The ``EvalSettings`` the options name (the config tree with ``--set`` applied)."""
+    from sysnav.agents.config import SysNavConfig
+    from sysnav.eval.assemble import EvalSettings
+
+    config = SysNavConfig().with_overrides(
+        (["room_policy.early_stop=false"] if args.no_early_stop else []) + list(args.set))
+    return EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment,
+                        args.room_vocabulary, args.seed, True, args.vlm_base_url,
+                        args.vlm_model, config)
+
+
 def execute(args, world, episode, out: Path) -> int:
-    from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
-    from sysnav.embodiments import get_embodiment
-    from sysnav.eval.job import make_reasoner
+    from sysnav.eval.assemble import assemble
     from sysnav.eval.runner import run_episode
-    from sysnav.reasoning.embedding import shared_encoder
-    from sysnav.reasoning.goal import GoalParser
-    from sysnav.sim.sim_detector import SimDetector
     from sysnav.sim.simulator import WorldScene
     from sysnav.viz.episode import render_episode
 
     t0 = time.perf_counter()
-    goal = GoalParser(shared_encoder()).parse(episode.goal)
-    body = get_embodiment(args.embodiment)
-    scene = WorldScene(world)
-    reasoner = make_reasoner(args.reasoner, args.room_vocabulary, world, episode.target_ids,
-                             args.vlm_base_url, args.vlm_model)
-    agent = SysNavAgent(body, SimDetector(world, scene.mesh, args.detector, seed=args.seed),
-                        reasoner, AgentConfig(early_stop=not args.no_early_stop, seed=args.seed))
+    settings = settings_from(args)
+    parts = assemble(WorldScene(world), episode, settings, args.seed)
+    goal = parts.goal
 
-    def progress(t: float, _line: str) -> None:
+    def progress(t: float, art) -> None:
         if args.quiet:
             return
-        g = agent.builder.graph
-        room = agent.policy.current or "-"
-        sys.stderr.write(f"\r  t={t:5.0f} s  mode={agent.mode:8s} room={room:8s} "
+        g = art.scene_graph
+        room = art.current_room or "-"
+        sys.stderr.write(f"\r  t={t:5.0f} s  mode={art.mode:8s} room={room:8s} "
                          f"rooms={len(g.rooms):2d} objects={len(g.objects):3d} "
                          f"wall={time.perf_counter() - t0:5.1f} s")
         sys.stderr.flush()
@@ -93,18 +102,20 @@ def execute(args, world, episode, out: Path) -> int:
     if not args.quiet:
         print(f"goal {episode.goal!r} -> {goal.category}"
               f"{''.join(f', {c.kind} {c.value}' for c in goal.constraints)}; "
-              f"{len(world.rooms)} rooms, start {episode.start}")
-    run = run_episode(scene, episode, goal, agent, body, seed=args.seed, progress=progress)
+              f"{len(world.rooms)} rooms, start {episode.start}, agent {settings.agent}")
+    run = run_episode(parts, episode, seed=args.seed, progress=progress)
     if not args.quiet:
         sys.stderr.write("\n")
-    res = run.result
+    res = run.result.to_dict()
     out.mkdir(parents=True, exist_ok=True)
     res_out = {k: v for k, v in res.items() if k != "traceback"}
+    res_out["settings"] = settings.to_dict()
     (out / "episode.json").write_text(json.dumps(res_out, indent=1) + "\n")
-    if not hasattr(agent, "builder"):
+    art = run.agent.artifacts()
+    if art.scene_graph is None or art.map is None:
         print(f"episode failed before it began: {res.get('error')}", file=sys.stderr)
         return 1
-    graph = agent.builder.graph
+    graph = art.scene_graph
     (out / "scene_graph.json").write_text(json.dumps(graph.to_dict(), indent=1) + "\n")
     traj = np.asarray(run.sim.trajectory) if run.sim is not None else np.zeros((0, 4))
     with open(out / "trajectory.csv", "w", encoding="utf-8") as f:
@@ -113,9 +124,9 @@ def execute(args, world, episode, out: Path) -> int:
             f.write(f"{t:.2f},{x:.3f},{y:.3f},{yaw:.4f}\n")
     title = (f"{world.name}: \"{episode.goal}\" - {res['stop_reason']}, "
              f"{res['time_s']:.0f} s, SPL {res['spl']:.2f}")
-    render_episode(out / "topdown.png", world, agent.perception.map, graph,
+    render_episode(out / "topdown.png", world, art.map, graph,
                    traj[:, 1:3] if len(traj) else np.zeros((0, 2)), episode.target_ids, title,
-                   agent.target)
+                   art.target)
     print(f"{res['stop_reason']}: success={res['success']} spl={res['spl']:.3f} "
           f"time={res['time_s']:.1f} s path={res['path_length_m']:.1f} m "
           f"(shortest {res['shortest_path_m']}) reasoner calls={res['reasoner_calls']} "
@@ -155,14 +166,8 @@ def _run(args: argparse.Namespace) -> int:
     return execute(args, world, ep, Path(args.out))
 
 
-DEMO_SEED = 11
-
-
 def _demo(args: argparse.Namespace) -> int:
-    from sysnav.eval.episodes import EpisodeMaker
-    from sysnav.sim.generator import generate_world
+    from sysnav.eval.episodes import demo_episode
 
-    world = generate_world("apartment", DEMO_SEED, 7)
-    ep = EpisodeMaker(args.embodiment).make([("builtin-apartment", world)], 3, DEMO_SEED,
-                                            difficulties=("hard",), kinds=("plain",))[2]
+    world, ep = demo_episode(args.embodiment)
     return execute(args, world, ep, Path(args.out))

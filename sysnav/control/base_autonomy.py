@@ -2,14 +2,17 @@
 
 Each step: replan the global path on the robot's map when it is stale or blocked, take a carrot
 point on it, let the local planner pick a free primitive toward the carrot, follow it through
-the embodiment's motion module. When there is no progress for a while or bumps repeat, back
-off and replan; after repeated recoveries report ``stuck``.
+the embodiment's motion module. Two named parts judge and recover: the ``ProgressChecker``
+(no progress along the path for a while, or standing still) and the ``Recovery`` (back off
+and replan; after repeated recoveries report ``stuck``).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
+from enum import StrEnum
 
 import numpy as np
 from scipy import ndimage
@@ -17,11 +20,27 @@ from scipy import ndimage
 from sysnav.control.global_planner import PlannerConfig, plan_path
 from sysnav.control.local_planner import LocalPlan, LocalPlanner, LocalPlannerConfig
 from sysnav.control.motion import motion_module, speed_scale
+from sysnav.control.progress import ProgressChecker
+from sysnav.control.recovery import Recovery
 from sysnav.embodiments import Embodiment
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.perception.scan_filter import denoise_ranges
 from sysnav.perception.scan_memory import BlindMemory
 from sysnav.types import Command, Pose
+
+
+class NavStatus(StrEnum):
+    """Where the base autonomy stands with its waypoint."""
+
+    IDLE = "idle"
+    MOVING = "moving"
+    REACHED = "reached"
+    STUCK = "stuck"
+    UNREACHABLE = "unreachable"
+
+    @property
+    def failed(self) -> bool:
+        return self in (NavStatus.STUCK, NavStatus.UNREACHABLE)
 
 
 @dataclass(frozen=True)
@@ -55,19 +74,18 @@ class BaseAutonomy:
         self.motion = motion_module(body)
         self.waypoint: np.ndarray | None = None
         self.tolerance = config.goal_tolerance
-        self.status = "idle"
+        self.status = NavStatus.IDLE
+        self.local_ms: list[float] = []
         self.path: np.ndarray | None = None
         self._planned_at = -1e9
-        self._progress: list[tuple[float, float]] = []
-        self._recoveries = 0
-        self._backoff_until = -1.0
-        self._bumps = 0
+        self.progress = ProgressChecker(config.progress_window, config.progress_min,
+                                        config.still_window, config.still_radius)
+        self.recovery = Recovery(body, config.max_recoveries, config.backoff_time)
         self.local_plan = None
         self._near: np.ndarray | None = None
         self._far: np.ndarray | None = None
         self.memory = BlindMemory(body)
         self._failed_plans = 0
-        self._anchor: tuple[float, np.ndarray] | None = None
         self._scan_turn = 0.0
         self._facing = False
 
@@ -78,18 +96,18 @@ class BaseAutonomy:
         distance)."""
         self.tolerance = self.config.goal_tolerance if tolerance is None else tolerance
         if xy is None:
-            self.waypoint, self.status = None, "idle"
+            self.waypoint, self.status = None, NavStatus.IDLE
             return
         xy = np.asarray(xy, dtype=float)
         if self.waypoint is not None and np.linalg.norm(xy - self.waypoint) < 0.05 and \
-                self.status == "moving":
+                self.status is NavStatus.MOVING:
             return
         self.waypoint = xy
-        self.status = "moving"
+        self.status = NavStatus.MOVING
         self.path = None
         self._planned_at = -1e9
-        self._progress = []
-        self._recoveries = 0
+        self.progress.reset()
+        self.recovery.reset()
         self._failed_plans = 0
         self._scan_turn = 0.0
         self._facing = False
@@ -118,7 +136,7 @@ class BaseAutonomy:
         """Obstacle points near the robot: the latest scan's points in the obstacle band,
         map cells that hold a step this body cannot climb, and the remembered points now
         under every beam (``BlindMemory``: a humanoid closing in on a coffee table loses it
-        from the scan, autonomy apartment 732)."""
+        from the scan)."""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
         if self._near is not None:
             cells = occ.step[sl] > self.body.step_height
@@ -144,10 +162,10 @@ class BaseAutonomy:
             # The map showed the old route longer or closed: the distance still to go grew
             # because of what was learnt, not for want of progress, so the progress check
             # measures against the new route from here. Otherwise a slow robot (the humanoid,
-            # 0.15 m/s in tight rooms) meeting two such replans in its window backed off and
-            # replanned until it was reported stuck while walking (autonomy apartment 710).
+            # 0.15 m/s in tight rooms) meeting two such replans in its window would back off
+            # and replan until it was reported stuck while walking.
             # The still check still catches a robot rocking between routes.
-            self._progress = []
+            self.progress.reset()
 
     def _carrot(self, pose: Pose) -> np.ndarray:
         if self.path is None or len(self.path) < 2:
@@ -178,18 +196,6 @@ class BaseAutonomy:
         return float(np.linalg.norm(rest[0] - here) +
                      np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
 
-    def _stuck_check(self, pose: Pose, t: float) -> bool:
-        if self.path is None or len(self.path) < 2:
-            return False  # no path, no measure: a straight-line distance is not comparable
-        d = self._remaining(pose)
-        self._progress.append((t, d))
-        while self._progress and self._progress[0][0] < t - self.config.progress_window:
-            self._progress.pop(0)
-        span = self._progress[-1][0] - self._progress[0][0]
-        best = min(p[1] for p in self._progress)
-        return span >= self.config.progress_window * 0.95 and \
-            self._progress[0][1] - best < self.config.progress_min
-
     def step(self, pose: Pose, occ: OccupancyMap, t: float, bumped: bool = False,
              scan: np.ndarray | None = None) -> Command:
         """One control step toward the waypoint (a zero command when idle, reached or stuck).
@@ -197,28 +203,31 @@ class BaseAutonomy:
         ``scan`` (the latest registered LiDAR points) makes the local check as precise as the
         sensor; without it the map's occupied cells are used."""
         self._sense(scan, occ, pose)
-        if self.waypoint is None or self.status in ("idle", "reached", "stuck"):
-            self._anchor = None
+        if self.waypoint is None or self.status in (NavStatus.IDLE, NavStatus.REACHED,
+                                                    NavStatus.STUCK):
+            self.progress.release()
             return Command()
         here = np.array([pose.x, pose.y])
         if np.linalg.norm(self.waypoint - here) <= self.tolerance:
-            self.status = "reached"
-            self._anchor = None
+            self.status = NavStatus.REACHED
+            self.progress.release()
             return Command()
-        if self._still(here, t):
-            self.status = "stuck"
+        if self.progress.still(here, t):
+            self.status = NavStatus.STUCK
             return Command()
-        self._bumps = self._bumps + 1 if bumped else max(0, self._bumps - 1)
-        if t < self._backoff_until:
+        self.recovery.note(bumped)
+        if self.recovery.backing_off(t):
             return self._backoff(pose, occ)
-        if self._bumps >= 3 or self._stuck_check(pose, t):
+        if self.recovery.bumped_out or self.progress.no_progress(
+                t, self._remaining(pose) if self.path is not None and len(self.path) >= 2
+                else None):
             return self._recover(pose, occ, t)
         if self.path is None or t - self._planned_at >= self.config.replan_period:
             self._replan(occ, pose, t)
             if self.path is None:
                 self._failed_plans += 1
                 if self._failed_plans >= self.config.plan_attempts:
-                    self.status = "unreachable"
+                    self.status = NavStatus.UNREACHABLE
                     return Command()
                 return self._turn(math.pi / 2)
             self._failed_plans = 0
@@ -226,17 +235,18 @@ class BaseAutonomy:
         carrot = self._carrot(pose)
         bearing = math.remainder(math.atan2(carrot[1] - pose.y, carrot[0] - pose.x) - pose.yaw,
                                  2 * math.pi)
+        t0 = time.perf_counter()
         plan = self.local.plan(obstacles, here, pose.yaw, carrot, self._guide(pose))
+        self.local_ms.append((time.perf_counter() - t0) * 1000)
         self.local_plan = plan
         if not self.body.holonomic and self._face_carrot(bearing, plan):
             return self._turn(bearing)
         if plan is None:
             self._replan(occ, pose, t)
             if not self.body.holonomic:
-                # Look for a free heading by turning one way until a path is free. Choosing
-                # the way afresh each step (toward the carrot unless it was within 0.2 rad)
-                # flipped it as the carrot's bearing crossed 0.2 rad, and the humanoid swung
-                # a few degrees to and fro until stuck (autonomy apartment 706).
+                # Look for a free heading by turning one way until a path is free: the way
+                # chosen afresh each step flips as the carrot's bearing crosses 0.2 rad, and
+                # the robot swings a few degrees to and fro.
                 if self._scan_turn == 0.0:
                     self._scan_turn = math.copysign(1.0, bearing) if abs(bearing) > 0.2 else 1.0
                 return self._turn(self._scan_turn * math.pi / 2)
@@ -263,12 +273,11 @@ class BaseAutonomy:
 
         Its primitives fan only forward, so a carrot more than 90 degrees off is turned to
         first, and once begun the turn goes on until the carrot is within ``face_release``:
-        stopping at 90 degrees handed over to a primitive pointing the other way, whose
-        follower turned back past 90 degrees, and the humanoid swung a few degrees to and fro
-        until stuck (autonomy apartment 706). Not when the global path itself was taken:
-        the follower turns to it in place, and turning to the carrot as well made a humanoid
-        whose path bent one way while its carrot lay the other swing between the two
-        (apartment 702)."""
+        stopping at 90 degrees hands over to a primitive pointing the other way, whose
+        follower turns back past 90 degrees, and the robot swings to and fro. Not when the
+        global path itself was taken: the follower turns to it in place, and turning to the
+        carrot as well swings a robot whose path bends one way while its carrot lies the
+        other between the two."""
         if plan is not None and plan.index < 0:
             self._facing = False
             return False
@@ -279,22 +288,6 @@ class BaseAutonomy:
         self._facing = False
         return False
 
-    def _still(self, here: np.ndarray, t: float) -> bool:
-        """The robot has stayed within ``still_radius`` of one spot for ``still_window``
-        seconds while trying to move. Unlike the progress check this survives new
-        waypoints: a mid level that hands a slightly different viewpoint every replan would
-        otherwise reset the progress check forever while the robot rocks in place. The
-        radius is half a metre: in front of a gap that the live scan shows too narrow the
-        robot swung 0.45 m back and forth for 400 s (exploration apartment 3003)."""
-        cfg = self.config
-        if self._anchor is None or np.linalg.norm(here - self._anchor[1]) >= cfg.still_radius:
-            self._anchor = (t, here.copy())
-            return False
-        if t - self._anchor[0] < cfg.still_window:
-            return False
-        self._anchor = None
-        return True
-
     def _turn(self, bearing: float) -> Command:
         """Turn in place toward a bearing (robots that cannot move sideways)."""
         if self.body.discrete:
@@ -303,30 +296,13 @@ class BaseAutonomy:
         return Command(wz=float(np.clip(1.5 * bearing, -self.body.max_wz, self.body.max_wz)))
 
     def _recover(self, pose: Pose, occ: OccupancyMap, t: float) -> Command:
-        self._recoveries += 1
-        self._bumps = 0
-        self._progress = []
-        if self._recoveries > self.config.max_recoveries:
-            self.status = "stuck"
+        ok = self.recovery.begin(t)
+        self.progress.reset()
+        if not ok:
+            self.status = NavStatus.STUCK
             return Command()
-        self._backoff_until = t + self.config.backoff_time
         self.path = None
         return self._backoff(pose, occ)
 
     def _backoff(self, pose: Pose, occ: OccupancyMap) -> Command:
-        """Move away from the nearest obstacle, slowly."""
-        obstacles = self._obstacles(occ, pose)
-        here = np.array([pose.x, pose.y])
-        if len(obstacles) == 0:
-            return Command()
-        rel = obstacles - here
-        nearest = rel[int(np.argmin(np.linalg.norm(rel, axis=1)))]
-        away = -nearest / max(np.linalg.norm(nearest), 1e-6)
-        c, s = math.cos(-pose.yaw), math.sin(-pose.yaw)
-        body = np.array([c * away[0] - s * away[1], s * away[0] + c * away[1]])
-        if self.body.discrete:
-            return Command()
-        v = 0.25
-        vy = float(np.clip(v * body[1], -self.body.max_vy, self.body.max_vy))
-        vx = float(np.clip(v * body[0], -self.body.max_vx_back, self.body.max_vx))
-        return Command(vx=vx, vy=vy)
+        return self.recovery.backoff(self._obstacles(occ, pose), pose)

@@ -43,9 +43,9 @@ def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, ra
 
     ``tight`` lets the robot into cells down to ``tight_margin``, at a cost that rises from
     nothing at ``margin`` to ``tight_weight`` at ``tight_margin``: among passages that all
-    look tight on the map, the route takes the widest unless it is much longer. With one
-    flat cost the shortest won, and the robot drove at a gap 2.5 cm wider than itself while
-    a door with 7 cm to spare lay a few metres further (autonomy apartment 728)."""
+    look tight on the map, the route takes the widest unless it is much longer (with one
+    flat cost the shortest wins: a gap 2.5 cm wider than the robot over a door with 7 cm to
+    spare a few metres further)."""
     clearance = ndimage.distance_transform_edt(~blocked) * resolution
     cost = np.where(known_free, 1.0, cfg.unknown_cost)
     soft = np.clip((cfg.clearance_soft - (clearance - radius)) / cfg.clearance_soft, 0.0, 1.0)
@@ -73,8 +73,8 @@ def plan_path(grid: GridSpec, blocked: np.ndarray, known_free: np.ndarray, start
     The tight route is also taken when the roomy one costs ``detour`` times as much (checked
     only when the roomy path is that much longer than the straight line): a robot half-way
     into a gap with 6 cm to spare a side sees the gap's sides close in on the map, the roomy
-    route turns into a 14 m walk round the flat, and the robot drove back out at every
-    second replan (exploration apartment 3003). Tight cells cost extra (``tight_weight``),
+    route turns into a long walk round, and the robot drives back out at every second
+    replan. Tight cells cost extra (``tight_weight``),
     the more the narrower, so a tight route wins only where the way round is much longer,
     and a gap that the map shows narrower than the robot hardly ever.
     """

@@ -201,8 +201,8 @@ class LocalPlanner:
 
         The global path runs through the centres of 5 cm cells on a map whose walls read a
         few centimetres thick, so in a gap with 5 cm to spare a side it can pass 2.5 cm off
-        the middle and fail the squeeze margin, and the robot turned at the mouth of a
-        0.72 m bed-wardrobe gap until it was declared stuck (exploration apartment 3003).
+        the middle and fail the squeeze margin, and the robot turns at the mouth of the gap
+        until it is declared stuck.
         Each shifted point scores its clearance up to the normal margin, so where there is
         room the path stays where it was."""
         if tree is None or len(path) < 2:

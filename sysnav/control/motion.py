@@ -19,10 +19,10 @@ from sysnav.types import Command, DiscreteAction
 
 def speed_scale(clearance: float, body: Embodiment, floor_speed: float = 0.25) -> float:
     """Share of top speed: 1 with half a metre to spare, down to a quarter when brushing
-    past, but never below ``floor_speed`` m/s. A quarter of a humanoid's 0.6 m/s is 0.15 m/s:
-    it walked whole apartments at that pace, since a table or a door is always within half a
-    metre, and ran out of time on long routes (autonomy apartment 710); a quarter of the
-    wheeled and quadruped top speeds is already at or above the floor."""
+    past, but never below ``floor_speed`` m/s. A quarter of a humanoid's 0.6 m/s is 0.15 m/s,
+    and a table or a door is always within half a metre, so it would walk whole apartments at
+    that pace; a quarter of the wheeled and quadruped top speeds is already at or above the
+    floor."""
     floor = min(1.0, max(0.25, floor_speed / body.max_vx))
     return float(np.clip((clearance - body.radius) / 0.5, floor, 1.0))
 
@@ -60,8 +60,8 @@ class DiscreteAdapter:
     A turn that would undo the last one, toward a target within one turn step, is a step
     forward instead. The local planner's paths are laid out in the robot's frame, so the
     target it offers moves with the heading: with the way ahead half-way between two of
-    the headings the turns can reach, the robot turned left and right in place for 400 steps
-    (habitat-profile-0008, frontier baseline)."""
+    the headings the turns can reach, the robot would turn left and right in place for
+    ever."""
 
     def __init__(self, body: Embodiment) -> None:
         self.body = body

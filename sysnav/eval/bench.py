@@ -2,9 +2,10 @@
 
 Two scenarios, each in its own process pinned to one core (so that the peak memory is the
 scenario's own and the timings are single-core): the SysNav agent on the demo apartment's
-episode, and on an episode across a 40-room building. Module times are taken by wrapping the
-modules' methods on the live agent, so the figures are those of the real code path; the
-simulator's real-time factor is measured alone (no agent), as the budget defines it.
+episode, and on an episode across a 40-room building. Module times are the agent's own
+(``artifacts().timings``, taken round each module's call), so the figures are those of the
+real code path; the simulator's real-time factor is measured alone (no agent), as the
+budget defines it.
 ``panorama_update_ms`` is the panorama-rate work the budget names (detection fusion and the
 scene graph's updates over each panorama's period); ``panorama_step_ms``, with no budget of
 its own, is the whole agent step on a panorama tick, with the map update, the simulated
@@ -13,7 +14,6 @@ detector and the plans that happen to fall on it.
 
 from __future__ import annotations
 
-import functools
 import json
 import multiprocessing as mp
 import os
@@ -23,7 +23,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -42,71 +42,41 @@ def _pin() -> None:
     torch.set_num_threads(1)
 
 
-def _wrap(obj: Any, attr: str, store: list[float]) -> None:
-    """Time every call of ``obj.attr`` into ``store`` (ms)."""
-    inner: Callable = getattr(obj, attr)
-
-    @functools.wraps(inner)
-    def timed(*a, **kw):
-        t = time.perf_counter()
-        try:
-            return inner(*a, **kw)
-        finally:
-            store.append((time.perf_counter() - t) * 1000)
-
-    setattr(obj, attr, timed)
-
-
 def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]:
-    from sysnav.agents.sysnav_agent import AgentConfig, SysNavAgent
-    from sysnav.cli.run_cmd import DEMO_SEED
-    from sysnav.embodiments import get_embodiment
-    from sysnav.eval.episodes import EpisodeMaker
-    from sysnav.reasoning.embedding import shared_encoder
-    from sysnav.reasoning.goal import GoalParser
-    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.eval.episodes import EpisodeMaker, demo_episode
     from sysnav.sim.generator import generate_world
-    from sysnav.sim.sim_detector import SimDetector
     from sysnav.sim.simulator import Simulator, WorldScene
     from sysnav.types import Pose
 
     _pin()
     if kind == "apartment":
-        world = generate_world("apartment", DEMO_SEED, 7)
-        ep = EpisodeMaker("wheeled").make([("w", world)], 3, DEMO_SEED, difficulties=("hard",),
-                                          kinds=("plain",))[2]
+        world, ep = demo_episode("wheeled")
         vocab = "home"
     else:
         world = generate_world("building", 5, 40)
         ep = EpisodeMaker("wheeled").make([("w", world)], 1, 5, difficulties=("hard",),
                                           kinds=("plain",))[0]
         vocab = "building"
-    body = get_embodiment("wheeled")
-    scene = WorldScene(world)
-    sim = Simulator(scene, body, seed=0)
-    reasoner = PriorReasoner(shared_encoder(), rooms=vocab)
-    agent = SysNavAgent(body, SimDetector(world, scene.mesh, "realistic", seed=0), reasoner,
-                        AgentConfig(seed=0))
+    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary=vocab), 0)
+    sim = Simulator(parts.scene, parts.body, seed=0)
+    agent = parts.agent
     obs = sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
-    agent.reset(GoalParser(shared_encoder()).parse(ep.goal))
-    t: dict[str, list[float]] = {k: [] for k in ("graph", "local", "explore", "pano",
-                                                  "pano_step", "step")}
-    _wrap(agent.builder, "update_rooms", t["graph"])
-    _wrap(agent.nav.local, "plan", t["local"])
-    _wrap(agent.explorer, "plan", t["explore"])
+    agent.reset(parts.goal)
+    t: dict[str, list[float]] = {"pano": [], "pano_step": [], "step": []}
     # Panorama-rate work as DESIGN.md section 8 names it: detection fusion and the scene
-    # graph's updates (viewpoints, rooms, objects), summed over each panorama's period.
-    period: list[float] = []
-    _wrap(agent.perception.fusion, "update", period)
-    for name in ("maybe_add_viewpoint", "update_rooms", "update_objects"):
-        _wrap(agent.builder, name, period)
+    # graph's updates (viewpoints, rooms, objects), summed over each panorama's period
+    # from the agent's own timings.
+    period = ("fusion", "viewpoint", "rooms", "objects")
+    since = 0.0
     started = False
     while sim.t < seconds:
         pano = obs.panorama is not None
         if pano:
+            total = sum(sum(agent.artifacts().timings.get(k, [])) for k in period)
             if started:
-                t["pano"].append(float(sum(period)))
-            period.clear()
+                t["pano"].append(float(total - since))
+            since = total
             started = True
         t0 = time.perf_counter()
         cmd = agent.act(obs)
@@ -114,16 +84,19 @@ def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]
         if cmd.stop:
             break
         obs = sim.step(cmd)
-    t["agent"] = list(agent.log.step_ms)
-    t["map"] = list(agent.perception.timings.map_ms)
-    t["fusion"] = list(agent.perception.timings.fusion_ms)
+    timings = agent.artifacts().timings
+    t["agent"] = list(timings.get("step", []))
+    t["map"] = list(timings.get("map", []))
+    t["fusion"] = list(timings.get("fusion", []))
+    t["graph"] = list(timings.get("rooms", []))
+    t["local"] = list(timings.get("local", []))
+    t["explore"] = list(timings.get("explore", []))
     t["peak_mb"] = [resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0]
     return t
 
 
 def _sim_factor() -> list[float]:
-    from sysnav.cli.run_cmd import DEMO_SEED
-    from sysnav.eval.episodes import EpisodeMaker
+    from sysnav.eval.episodes import DEMO_SEED, EpisodeMaker
     from sysnav.sim.generator import generate_world
     from sysnav.sim.simulator import Simulator
     from sysnav.types import Command, Pose

@@ -304,3 +304,16 @@ def make_episodes_file(world_files: list[str | Path], n: int, seed: int, out: st
     episodes = EpisodeMaker(embodiment).make(worlds, n, seed, difficulties, kinds)
     save_episodes(episodes, out)
     return episodes
+
+
+DEMO_SEED = 11
+
+
+def demo_episode(embodiment: str = "wheeled") -> tuple[World, Episode]:
+    """``sysnav demo``'s episode (and the benchmark's): a hard one in a built-in apartment."""
+    from sysnav.sim.generator import generate_world
+
+    world = generate_world("apartment", DEMO_SEED, 7)
+    ep = EpisodeMaker(embodiment).make([("builtin-apartment", world)], 3, DEMO_SEED,
+                                       difficulties=("hard",), kinds=("plain",))[2]
+    return world, ep

@@ -48,6 +48,12 @@ def _bars(groups: dict[str, dict[str, Any]], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def _config_changes(config: dict[str, Any] | None) -> list[str]:
+    from sysnav.agents.config import SysNavConfig
+
+    return SysNavConfig.from_dict(config or {}).changes()
+
+
 def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any]],
                  settings: dict[str, Any], source: str) -> Path:
     out = Path(out)
@@ -55,7 +61,10 @@ def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any
     _bars(summary["by_category"], out / "by_category.png", "SR and SPL by category")
     lines = [f"# Evaluation: {', '.join(summary['agents'])} on {source}", "",
              "Settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()
-                                      if v is not None and not k.startswith("vlm")), "",
+                                      if v is not None and not k.startswith("vlm")
+                                      and k != "config"), "",
+             "Config: " + (", ".join(_config_changes(settings.get("config")))
+                           or "the defaults"), "",
              "| episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep | collisions |",
              "|---|---|---|---|---|---|---|",
              f"| {summary['episodes']} | {_fmt(summary['SR'])} | {_fmt(summary['SPL'])} | "

@@ -1,6 +1,7 @@
 """Running one episode: simulator, agent, scorer; the result line of DESIGN.md section 4.
 
-A failure inside the episode is caught and recorded (``stop_reason: error``) so that an
+The agent is driven through ``reset``/``act`` alone and read through ``artifacts()``. A
+failure inside the episode is caught and recorded (``stop_reason: error``) so that an
 evaluation goes on with the next episode.
 """
 
@@ -9,76 +10,112 @@ from __future__ import annotations
 import math
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Callable
 
-from sysnav.embodiments import Embodiment
+from sysnav.agents.protocol import Agent, AgentArtifacts, StopReason
+from sysnav.control.base_autonomy import NavStatus
+from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode
 from sysnav.eval.metrics import spl, spt
-from sysnav.eval.scoring import EpisodeScorer
-from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
-from sysnav.types import Goal, Pose
+from sysnav.sim.scoring import EpisodeScorer
+from sysnav.sim.simulator import SimConfig, Simulator
+from sysnav.types import Pose
+
+OPTIONAL = ("error", "traceback", "category", "picture", "index", "world")
+
+
+@dataclass
+class EpisodeResult:
+    """One result line (DESIGN.md section 4); the optional fields are left out when unset."""
+
+    id: str
+    agent: str
+    goal: str
+    difficulty: str | None
+    success: bool = False
+    spl: float = 0.0
+    spt: float = 0.0
+    time_s: float = 0.0
+    path_length_m: float = 0.0
+    shortest_path_m: float | None = None
+    stop_reason: str = "error"
+    reasoner_calls: int = 0
+    reasoner_fallbacks: int = 0
+    collisions: int = 0
+    wall_time_s: float = 0.0
+    steps: int = 0
+    error: str | None = None
+    traceback: str | None = None
+    category: str | None = None
+    picture: str | None = None
+    index: int | None = None
+    world: str | None = None
+
+    @staticmethod
+    def failed(episode: Episode, agent: str, why: str) -> "EpisodeResult":
+        """An episode that did not run to an end."""
+        return EpisodeResult(episode.id, agent, episode.goal, episode.difficulty, error=why)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if f.name not in OPTIONAL or getattr(self, f.name) is not None}
 
 
 @dataclass
 class EpisodeRun:
-    result: dict[str, Any]
+    result: EpisodeResult
     sim: Simulator | None
-    agent: Any
+    agent: Agent
 
 
-def run_episode(scene: WorldScene, episode: Episode, goal: Goal, agent: Any, body: Embodiment,
-                sim_config: SimConfig | None = None, seed: int = 0,
-                progress: Callable[[float, str], None] | None = None) -> EpisodeRun:
+def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None = None,
+                seed: int = 0, progress: Callable[[float, AgentArtifacts], None] | None = None
+                ) -> EpisodeRun:
     t0 = time.perf_counter()
-    base: dict[str, Any] = {"id": episode.id, "agent": getattr(agent, "name", "agent"),
-                            "goal": episode.goal, "difficulty": episode.difficulty,
-                            "success": False, "spl": 0.0, "spt": 0.0, "time_s": 0.0,
-                            "path_length_m": 0.0, "shortest_path_m": None,
-                            "stop_reason": "error", "reasoner_calls": 0,
-                            "reasoner_fallbacks": 0, "collisions": 0, "wall_time_s": 0.0,
-                            "steps": 0}
+    agent = parts.agent
+    res = EpisodeResult(episode.id, agent.name, episode.goal, episode.difficulty)
     sim = None
     try:
-        sim = Simulator(scene, body, sim_config, seed)
-        scorer = EpisodeScorer(scene, body, episode.target_ids)
+        sim = Simulator(parts.scene, parts.body, sim_config, seed)
+        scorer = EpisodeScorer(parts.scene, parts.body, episode.target_ids)
         start = Pose(episode.start[0], episode.start[1], 0.0, episode.start[2])
         shortest = scorer.shortest_path(start)
         obs = sim.reset(start)
-        agent.reset(goal)
+        agent.reset(parts.goal)
         reason = "time_limit"
         next_report = 0.0
         while sim.t < episode.time_limit_s:
             cmd = agent.act(obs)
             if cmd.stop:
-                reason = agent.summary().get("stop_reason") or "stopped"
+                reason = str(agent.artifacts().stop_reason or StopReason.STOPPED)
                 break
             obs = sim.step(cmd)
             if progress is not None and sim.t >= next_report:
                 next_report += 10.0
-                progress(sim.t, getattr(agent, "status_line", lambda: "")())
-        summary = agent.summary()
+                progress(sim.t, agent.artifacts())
+        art = agent.artifacts()
         success = False
-        if reason == "stopped":
-            check = scorer.check(sim.true_pose)
-            success = check.success
+        if reason == StopReason.STOPPED:
+            success = scorer.check(sim.true_pose).success
             reason = "success" if success else "wrong_object"
-        elif reason == "time_limit" and getattr(getattr(agent, "nav", None), "status",
-                                                "") == "stuck":
+        elif reason == "time_limit" and art.nav_status is NavStatus.STUCK:
             reason = "stuck"
         length = sim.path_length
         finite = math.isfinite(shortest)
-        base.update({
-            "success": bool(success),
-            "spl": spl(success, shortest, length) if finite else 0.0,
-            "spt": spt(success, sim.t, episode.time_limit_s),
-            "time_s": round(sim.t, 2), "path_length_m": round(length, 3),
-            "shortest_path_m": round(shortest, 3) if finite else None,
-            "stop_reason": reason, "reasoner_calls": summary.get("reasoner_calls", 0),
-            "reasoner_fallbacks": summary.get("reasoner_fallbacks", 0),
-            "collisions": sim.collisions, "steps": sim.steps})
+        res.success = bool(success)
+        res.spl = spl(success, shortest, length) if finite else 0.0
+        res.spt = spt(success, sim.t, episode.time_limit_s)
+        res.time_s = round(sim.t, 2)
+        res.path_length_m = round(length, 3)
+        res.shortest_path_m = round(shortest, 3) if finite else None
+        res.stop_reason = reason
+        res.reasoner_calls = art.reasoner_calls
+        res.reasoner_fallbacks = art.reasoner_fallbacks
+        res.collisions = sim.collisions
+        res.steps = sim.steps
     except Exception as exc:  # a failed episode is recorded, the evaluation goes on
-        base["error"] = f"{type(exc).__name__}: {exc}"
-        base["traceback"] = traceback.format_exc(limit=6)
-    base["wall_time_s"] = round(time.perf_counter() - t0, 2)
-    return EpisodeRun(base, sim, agent)
+        res.error = f"{type(exc).__name__}: {exc}"
+        res.traceback = traceback.format_exc(limit=6)
+    res.wall_time_s = round(time.perf_counter() - t0, 2)
+    return EpisodeRun(res, sim, agent)

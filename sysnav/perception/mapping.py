@@ -8,8 +8,8 @@ nothing about a coffee table beneath it, so the high part of a beam carves nothi
 stays unknown. Points below the band feed the terrain layer: ground height
 and the height of low steps per cell, from which each embodiment reads what it can cross. A
 cell's step is the second-highest of its scans' highest low returns: one outlying floor return
-would otherwise be a step forever (a phantom step held a wheeled robot in a 0.9 m gap,
-autonomy apartment 715), while a real step is seen again by the next scan. The
+would otherwise be a step forever (a phantom step that holds a wheeled robot in a gap),
+while a real step is seen again by the next scan. The
 highest point seen per cell (``top``) tells walls from furniture for room segmentation.
 The grid grows in whole chunks when the robot sees past its edge, so one map serves an
 apartment or a 2,000 m2 building.
@@ -17,7 +17,7 @@ apartment or a 2,000 m2 building.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
@@ -30,7 +30,7 @@ from sysnav.grid import GridSpec
 class MapConfig:
     resolution: float = 0.05
     band_low: float = 0.3
-    band_high: float = 1.0
+    band_high: float | None = None
     floor_tolerance: float = 0.06
     carve_rays: int = 2000
     carve_range: float = 8.0
@@ -46,6 +46,11 @@ class MapConfig:
     @staticmethod
     def for_body(body: Embodiment, **kw) -> "MapConfig":
         return MapConfig(band_high=body.height, **kw)
+
+    def resolved(self, body: Embodiment) -> "MapConfig":
+        """This config with the obstacle band's top at the robot's height unless set
+        (``band_high: None``): what the robot can hit is what it must map."""
+        return self if self.band_high is not None else replace(self, band_high=body.height)
 
 
 @numba.njit(cache=True)
@@ -72,7 +77,10 @@ def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np
 
 
 class OccupancyMap:
-    def __init__(self, config: MapConfig = MapConfig(), seed: int = 0) -> None:
+    def __init__(self, config: MapConfig = MapConfig(band_high=1.0), seed: int = 0) -> None:
+        if config.band_high is None:
+            raise ValueError("MapConfig.band_high unset: resolve it for the body first "
+                             "(MapConfig.resolved)")
         self.config = config
         self.grid: GridSpec | None = None
         self.logodds = np.zeros((0, 0), dtype=np.float32)

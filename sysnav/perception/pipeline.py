@@ -42,9 +42,8 @@ class PerceptionUpdate:
 def contact_points(pose: Pose, radius: float, step: float, resolution: float) -> np.ndarray:
     """Points across the robot's front, half a forward ``step`` beyond its radius: a step
     that bumped met something within that step. Marks nearer than that, inflated by the
-    robot's radius for planning, closed in a robot that had bumped a few ways in a tight
-    corner (habitat-profile-0007, between a coffee table and an armchair), so that it found
-    no way out and gave up."""
+    robot's radius for planning, close in a robot that has bumped a few ways in a tight
+    corner (between a coffee table and an armchair), so that it finds no way out."""
     ahead = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
     side = np.array([-ahead[1], ahead[0]])
     s = np.arange(-0.6 * radius, 0.6 * radius + 1e-9, resolution / 2)
@@ -62,7 +61,7 @@ class Perception:
         self.detector = detector
         self.aliases = dict(aliases or {})
         self.prompts = prompt_list(list(goal_categories) + list(self.aliases))
-        self.map = OccupancyMap(map_config or MapConfig.for_body(body), seed=seed)
+        self.map = OccupancyMap((map_config or MapConfig()).resolved(body), seed=seed)
         self.fusion = InstanceFusion(fusion_config)
         self.scans: deque[np.ndarray] = deque(maxlen=scan_memory)
         self.scan = np.zeros((0, 3), dtype=np.float32)

@@ -4,7 +4,7 @@ A LiDAR's noise lies along each beam (the Mid-360: about 2 cm, one sigma), and t
 planner asks "how near is the nearest point?", the minimum over the hundreds of points a wall
 beside the robot returns. That minimum sits about three sigmas in front of the surface: gaps
 read 12 to 14 cm narrower than they are, and a 0.8 m gap that a 0.6 m robot clears by 10 cm
-reads closed (autonomy apartments 706 and 730, exploration apartment 3003).
+reads closed.
 
 The fix works in the sensor's own terms. A beam's direction is exact and only its range is
 noisy, so each point's range is replaced by the median range of the beams around it (within

@@ -2,10 +2,10 @@
 
 A LiDAR mounted high (the humanoid's, at 1.2 m) looks over anything low that comes near: a
 0.45 m coffee table is under every beam nearer than 0.59 m. A robot that closes in on one
-loses it from the scan just when it matters (autonomy apartment 732: four contacts). The
+loses it from the scan just when it matters. The
 occupancy map remembers it, but only in 5 cm cells: a cell's centre lets the body brush the
 table, the cell's nearest point read it 9 cm nearer than it is and closed a gap the robot
-fits through (apartment 706: five waypoints missed).
+fits through.
 
 So the memory keeps the scan's own (range-denoised) points instead, as precise as the sensor:
 every step it adds the latest points that the next move could take under the beams and
@@ -16,8 +16,8 @@ now is dropped, whether the scan hits it again (then the fresh return stands for
 Points are thinned to one per ``voxel`` so that a robot standing still does not pile up
 copies.
 
-A robot switched on next to a coffee table never saw the part of it already under the beams
-(autonomy apartment 732: the near corner, 8 cm nearer than anything the first scan returned).
+A robot switched on next to a coffee table never sees the part of it already under the beams
+(its near corner can be nearer than anything the first scan returns).
 What the first scan does show is where the lowest beam cuts the table's top: a point at the
 edge of what a beam can reach at its height, with nothing above it, as a wall's face has.
 The surface may go on toward the robot, so the first scan's cut points are carried inward

@@ -42,11 +42,13 @@ from scipy import ndimage
 
 from sysnav.control.global_planner import cost_grid, sweep_from
 from sysnav.grid import GridSpec
+from sysnav.scene.builder import D_COVER
 
 
 @dataclass(frozen=True)
 class ExplorerConfig:
-    d_cover: float = 3.0
+    d_cover: float = D_COVER
+    seen_rays: int = 180
     candidate_spacing: float = 0.2
     horizon: float = 8.0
     delta: int = 6

@@ -58,9 +58,8 @@ class RoomPolicy:
         up to ``max_early_stop`` times; rooms that appeared at this update (``new_rooms``)
         are asked about first. A room is almost always empty when it first appears (a
         doorway glimpsed from across the current room), and asking then spent its one
-        question on "nothing there yet": in building-0047 the kitchen was asked about empty,
-        then showed a refrigerator and a sink, and was not asked about again until the room
-        the robot was in had been covered in full."""
+        question on "nothing there yet", so the room is asked about again once it shows
+        something new."""
         if not self.config.early_stop or self.current not in graph.rooms:
             return False
         cur = graph.rooms[self.current]
@@ -87,8 +86,7 @@ class RoomPolicy:
         what the current room shows changes (``max_early_stop`` times a room). Only rooms
         with something seen in them were put to the reasoner before, so a room that read as
         a poor place for the goal on entry was still covered in full whenever the rest of
-        the building was unseen: in building-0020 ("microwave") a lounge, then a restroom,
-        then another lounge, while the pantry was down the corridor."""
+        the building was unseen."""
         cur = graph.rooms[self.current]
         cats = self._seen(graph, self.current)
         asked = self._asked_unseen.get(self.current, [])

@@ -48,18 +48,22 @@ class TargetManager:
                 if not o.rejected and o.category == self.goal.category
                 and self.deferred.get(o.id, (-np.inf, 0))[0] <= t]
 
-    def defer(self, node: ObjectNode, t: float) -> bool:
+    def defer(self, graph: SceneGraph, node: ObjectNode, t: float) -> bool:
         """Put off a candidate the robot cannot reach yet (seen through a doorway into a
         room whose entrance is not mapped): the search goes on and the approach is tried
         again after ``DEFER_S``. Returns False, and the candidate is rejected, once it has
         been put off ``MAX_DEFERS`` times."""
         n = self.deferred.get(node.id, (0.0, 0))[1] + 1
         if n > MAX_DEFERS:
-            node.rejected = True
-            self.verdicts[node.id] = False
+            self.reject(graph, node)
             return False
         self.deferred[node.id] = (t + DEFER_S, n)
         return True
+
+    def reject(self, graph: SceneGraph, node: ObjectNode) -> None:
+        """Not the goal (seen close up as something else, or given up on): never again."""
+        graph.reject(node.id)
+        self.verdicts[node.id] = False
 
     def release(self, t: float) -> bool:
         """Make every put-off candidate due now (there is nothing else left to do); False
@@ -80,7 +84,8 @@ class TargetManager:
             if c.kind == "attribute":
                 attr = c.relation or "color"
                 if attr not in node.attributes:
-                    node.attributes[attr] = self.reasoner.object_attribute(info, attr).value
+                    graph.set_attribute(node.id, attr,
+                                        self.reasoner.object_attribute(info, attr).value)
                 ok &= node.attributes[attr] == c.value
             elif c.kind == "relation":
                 others = [o for o in graph.objects.values()
@@ -91,7 +96,7 @@ class TargetManager:
                     verdict = self.reasoner.relation(info, object_info(
                         other, instances.get(other.id)), c.relation or "near")
                     if verdict.holds:
-                        graph.relations[(node.id, other.id)] = c.relation or "near"
+                        graph.relate(node.id, other.id, c.relation or "near")
                         holds = True
                         break
                 if not holds and len(others) == 0:
@@ -104,7 +109,7 @@ class TargetManager:
                 ok &= self.reasoner.room_match(room.type, c.value) >= 0.75
         self.verdicts[node.id] = bool(ok)
         if not ok:
-            node.rejected = True
+            graph.reject(node.id)
         return bool(ok)
 
 

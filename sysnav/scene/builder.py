@@ -24,9 +24,11 @@ from sysnav.scene.rooms import RoomConfig, mask_polygon, match_labels, segment_r
 from sysnav.types import Panorama, Pose
 
 
+D_COVER = 3.0
+
+
 @dataclass(frozen=True)
 class SceneConfig:
-    d_cover: float = 3.0
     epsilon: float = 1.0
     novel_ratio: float = 0.5
     rays: int = 360
@@ -138,8 +140,11 @@ def decode_image(data: bytes) -> np.ndarray:
 
 
 class SceneGraphBuilder:
-    def __init__(self, config: SceneConfig = SceneConfig()) -> None:
+    def __init__(self, config: SceneConfig = SceneConfig(), d_cover: float = D_COVER) -> None:
+        """``d_cover``: a viewpoint covers the cells within it in line of sight (the
+        explorer's coverage radius, passed down so that both use one value)."""
         self.config = config
+        self.d_cover = d_cover
         self.graph = SceneGraph()
         self.grid: GridSpec | None = None
         self.covered = np.zeros(0, dtype=np.int64)
@@ -208,6 +213,7 @@ class SceneGraphBuilder:
             node.centroid = (float(cxy[0]), float(cxy[1]))
             rooms[rid] = node
             label_to_id[k] = rid
+        self.graph.mark(*(set(rooms) ^ set(old_ids)), *new)
         self.graph.rooms = rooms
         self._outlines = {rid: v for rid, v in self._outlines.items() if rid in rooms}
         self._index_rooms(seg.labels, coarse, label_to_id)
@@ -273,7 +279,7 @@ class SceneGraphBuilder:
         if panorama is None or occ.grid is None:
             return None
         self._sync_grid(occ)
-        cov = coverage_mask(occ, (pose.x, pose.y), self.config.d_cover, self.config.rays,
+        cov = coverage_mask(occ, (pose.x, pose.y), self.d_cover, self.config.rays,
                             panorama.pose.yaw, panorama.fov)
         novel = np.setdiff1d(cov, self.covered, assume_unique=True)
         cell = occ.grid.resolution ** 2
@@ -286,6 +292,7 @@ class SceneGraphBuilder:
                              encode_panorama(_filled(panorama), self.config.image_width),
                              panorama.image_id)
         self.graph.viewpoints[vid] = node
+        self.graph.mark(vid)
         self.covered = np.union1d(self.covered, cov)
         return node
 
@@ -301,6 +308,7 @@ class SceneGraphBuilder:
                               dict(old.attributes) if old else {}, None,
                               old.rejected if old else False)
             keep[inst.id] = node
+        self.graph.mark(*(set(keep) ^ set(self.graph.objects)))
         self.graph.objects = keep
         self._assign_object_rooms()
         by_image = {v.image_id: v.id for v in self.graph.viewpoints.values()}

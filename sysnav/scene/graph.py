@@ -64,6 +64,11 @@ EDGE_KINDS = ("room-room", "room-viewpoint", "room-object", "viewpoint-object", 
 
 
 class SceneGraph:
+    """The graph. The builder fills its layers; everything else that changes a node (the
+    room's type and exploration state, an object's attributes, relations, rejection) goes
+    through the mutation methods, which check that the node exists and the value is one
+    the graph allows, and record the node in ``take_changes()``."""
+
     def __init__(self) -> None:
         self.rooms: dict[str, RoomNode] = {}
         self.viewpoints: dict[str, ViewpointNode] = {}
@@ -72,6 +77,56 @@ class SceneGraph:
         self.viewpoint_objects: set[tuple[str, str]] = set()
         self.relations: dict[tuple[str, str], str] = {}
         self.t = 0.0
+        self._changed: set[str] = set()
+
+    def _room(self, room_id: str) -> RoomNode:
+        if room_id not in self.rooms:
+            raise KeyError(f"no room {room_id!r} in the scene graph")
+        return self.rooms[room_id]
+
+    def _object(self, object_id: str) -> ObjectNode:
+        if object_id not in self.objects:
+            raise KeyError(f"no object {object_id!r} in the scene graph")
+        return self.objects[object_id]
+
+    def mark(self, *ids: str) -> None:
+        """Record nodes the builder added, changed or removed."""
+        self._changed.update(ids)
+
+    def take_changes(self) -> set[str]:
+        """The ids of the nodes changed since the last call."""
+        out, self._changed = self._changed, set()
+        return out
+
+    def set_room_state(self, room_id: str, state: str) -> None:
+        if state not in ROOM_STATES:
+            raise ValueError(f"room state {state!r}; expected one of {', '.join(ROOM_STATES)}")
+        room = self._room(room_id)
+        if room.state != state:
+            room.state = state
+            self._changed.add(room_id)
+
+    def set_room_type(self, room_id: str, type_: str, confidence: float) -> None:
+        room = self._room(room_id)
+        room.type, room.type_confidence = type_, confidence
+        self._changed.add(room_id)
+
+    def set_attribute(self, object_id: str, name: str, value: Any) -> None:
+        self._object(object_id).attributes[name] = value
+        self._changed.add(object_id)
+
+    def reject(self, object_id: str) -> None:
+        """Not the goal: kept in the graph (it is still an object there), never a candidate."""
+        self._object(object_id).rejected = True
+        self._changed.add(object_id)
+
+    def relate(self, a: str, b: str, relation: str) -> None:
+        """An on-demand object-object edge (paper IV-A: inferred only when a goal asks)."""
+        self._object(a), self._object(b)
+        if a == b or not relation:
+            raise ValueError(f"relation {relation!r} from {a} to {b}")
+        self.relations[(a, b)] = relation
+        self._changed.update((a, b))
 
     def edges(self) -> list[Edge]:
         """Every edge of the five kinds; room-viewpoint and room-object edges come from the

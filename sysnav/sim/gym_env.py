@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sysnav.eval.scoring import EpisodeScorer
+from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import World
 from sysnav.types import Command, DiscreteAction, Observation, Pose

@@ -7,7 +7,7 @@ clearance), ``corner`` (a wall object pushed into a corner), and ``on`` (stands 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 Range = tuple[float, float]
 

@@ -1,0 +1,179 @@
+"""SysNav's mid level (paper Sec. IV-B): rooms as the planning unit.
+
+Rooms are typed by the reasoner as objects turn up in them; the room policy decides which
+room to explore (early stop, room query) and the in-room explorer hands out the next
+coverage viewpoint inside it; a room not entered yet is entered at its most open cell near
+its centroid; when no room has anything left, the nearest frontier.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from sysnav.agents.mid_level import AgentParts
+from sysnav.planning.exploration import InRoomExplorer
+from sysnav.planning.room_policy import RoomPolicy, room_info
+from sysnav.reasoning.protocol import ObjectInfo
+from sysnav.scene.builder import coverage_mask, realign
+from sysnav.scene.graph import ObjectNode, RoomNode
+from sysnav.types import Observation
+
+
+def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.union1d(a, b)`` for ``a`` already sorted and unique (the cells seen so far): the new
+    cells are inserted where they belong instead of the whole union being sorted again."""
+    b = np.unique(b)
+    at = np.searchsorted(a, b)
+    new = at == len(a)
+    new[~new] = a[at[~new]] != b[~new]
+    return np.insert(a, at[new], b[new])
+
+
+class RoomExploration:
+    name = "rooms"
+
+    def reset(self, parts: AgentParts) -> None:
+        self.parts = parts
+        cfg = parts.config
+        self.explorer = InRoomExplorer(parts.body.radius, cfg.exploration,
+                                       np.random.default_rng(parts.seed))
+        self.policy = RoomPolicy(parts.reasoner, parts.goal, cfg.room_policy)
+        self.seen = np.zeros(0, dtype=np.int64)
+        self._seen_grid = None
+        self._view: tuple[np.ndarray, np.ndarray] | None = None
+        self._typed: dict[str, int] = {}
+
+    @property
+    def current_room(self) -> str | None:
+        return self.policy.current
+
+    def _add_seen(self, cells: np.ndarray) -> None:
+        """Add flat cell indices on the map's current grid to ``seen`` (realigned first when
+        the map has grown)."""
+        grid = self.parts.perception.map.grid
+        if self._seen_grid is not None and grid != self._seen_grid:
+            self.seen = realign(self.seen, self._seen_grid, grid)
+        self._seen_grid = grid
+        self.seen = merge_sorted(self.seen, cells)
+
+    def on_panorama(self, obs: Observation) -> None:
+        occ = self.parts.perception.map
+        pano = self.parts.perception.panorama
+        if occ.grid is None:
+            return
+        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y),
+                                     self.parts.config.exploration.d_cover,
+                                     self.parts.config.exploration.seen_rays, pano.pose.yaw,
+                                     pano.fov))
+
+    def _type_rooms(self) -> None:
+        g = self.parts.builder.graph
+        for room in g.rooms.values():
+            n = len(g.objects_in(room.id))
+            if n == 0 or self._typed.get(room.id) == n:
+                continue
+            self._typed[room.id] = n
+            ans = self.parts.reasoner.room_category(room_info(g, room, np.zeros(2)))
+            g.set_room_type(room.id, ans.type, ans.confidence)
+
+    def _glimpses_by_room(self) -> dict[str, list[ObjectInfo]]:
+        out: dict[str, list[ObjectInfo]] = {}
+        for info in self.parts.glimpses():
+            rid = self.parts.builder.room_at(info.center[:2])
+            if rid is not None:
+                out.setdefault(rid, []).append(info)
+        return out
+
+    def on_graph(self, t: float, new_rooms: list[str], here: np.ndarray,
+                 exploring: bool) -> bool:
+        self._type_rooms()
+        self.policy.glimpses = self._glimpses_by_room()
+        builder = self.parts.builder
+        g = builder.graph
+        if self.policy.current is None or self.policy.current not in g.rooms:
+            self.policy.current = builder.room_at(here)
+        if self.policy.current in g.rooms and g.rooms[self.policy.current].state == \
+                "unvisited":
+            g.set_room_state(self.policy.current, "exploring")
+        if exploring and self.policy.on_news(g, new_rooms, here):
+            self.parts.event(t, f"early stop: switch to {self.policy.current}")
+            return True
+        return False
+
+    def choose_target(self, t: float, here: np.ndarray) -> tuple[ObjectNode, str] | None:
+        return self.parts.verified_target(t, here)
+
+    def reached(self, waypoint: np.ndarray) -> None:
+        """The coverage viewpoint just reached counts as having seen what the explorer
+        expected it to (see ``InRoomExplorer``)."""
+        if self._view is None or np.linalg.norm(self._view[0] - waypoint) > 1e-6:
+            return
+        grid = self.parts.perception.map.grid
+        r, c = grid.to_index(self._view[1])
+        ok = grid.contains(r, c)
+        self._add_seen(r[ok] * grid.cols + c[ok])
+        self._view = None
+
+    def failed(self, waypoint: np.ndarray) -> None:
+        self.explorer.reject(waypoint)
+
+    def next_waypoint(self, t: float, here: np.ndarray) -> np.ndarray | None:
+        parts = self.parts
+        occ = parts.perception.map
+        builder = parts.builder
+        g = builder.graph
+        covered = np.zeros(occ.grid.shape, dtype=bool)
+        covered.flat[self.seen[(self.seen >= 0) & (self.seen < covered.size)]] = True
+        for _ in range(len(g.rooms) + 1):
+            rid = self.policy.current
+            if rid is None or rid not in g.rooms:
+                break
+            room = g.rooms[rid]
+            mask = builder.dense_mask(room.mask, occ.grid)
+            if builder.room_at(here) != rid and room.state == "unvisited":
+                return self._room_entry(room, mask)
+            with parts.timed("explore"):
+                plan = self.explorer.plan(occ.grid, occ.free(), occ.blocked(parts.body), mask,
+                                          covered, here)
+            if len(plan.waypoints):
+                g.set_room_state(rid, "exploring")
+                self._view = (plan.waypoints[0], plan.views[0])
+                return plan.waypoints[0]
+            if room.state != "covered":
+                parts.event(t, f"{rid} covered")
+            g.set_room_state(rid, "covered")
+            nxt = self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:]))
+            if nxt is None:
+                break
+            parts.event(t, f"room query: go to {nxt}")
+        return self._frontier(here)
+
+    def _room_entry(self, room: RoomNode, mask: np.ndarray) -> np.ndarray:
+        """The room's most open cell near its centroid: a safe first waypoint inside it."""
+        occ = self.parts.perception.map
+        clearance = ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution
+        ok = mask & (clearance > self.parts.body.radius + 0.2)
+        rr, cc = np.nonzero(ok if ok.any() else mask)
+        xy = occ.grid.to_world(rr, cc)
+        score = np.linalg.norm(xy - np.asarray(room.centroid), axis=1) - clearance[rr, cc]
+        return xy[int(np.argmin(score))]
+
+    def _frontier(self, here: np.ndarray) -> np.ndarray | None:
+        """Frontier fallback: the nearest free cell next to unknown space, other than where
+        the base autonomy already failed to go."""
+        occ = self.parts.perception.map
+        free = occ.free()
+        unknown = ~occ.known()
+        frontier = free & ndimage.binary_dilation(unknown) & \
+            (ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution >
+             self.parts.body.radius + 0.1)
+        rr, cc = np.nonzero(frontier)
+        if len(rr) < 5:
+            return None
+        xy = occ.grid.to_world(rr, cc)
+        d = np.linalg.norm(xy - here, axis=1)
+        far = (d > 1.0) & ~self.explorer.near_rejected(xy)
+        if not far.any():
+            return None
+        return xy[far][int(np.argmin(d[far]))]

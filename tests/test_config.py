@@ -1,0 +1,100 @@
+"""One config tree: a parameter set at the top reaches every module that uses it, the whole
+tree round-trips through ``run.json``'s form, and a bad key or value is one clear line."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sysnav.agents.config import SysNavConfig
+from sysnav.agents.registry import make_agent
+from sysnav.embodiments import get_embodiment
+from sysnav.errors import SysNavInputError
+from sysnav.reasoning.embedding import shared_encoder
+from sysnav.reasoning.goal import GoalParser
+from sysnav.reasoning.prior import PriorReasoner
+from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.simulator import Simulator, WorldScene
+from sysnav.types import Command, Pose
+
+from tests.worlds import box_room
+
+
+def _reach(d_cover: float) -> dict[str, float]:
+    """Run the SysNav agent through its first panorama in an empty 14 x 10 m room (walls
+    farther than any coverage radius tried) and measure how far each coverage reaches."""
+    world = box_room(14.0, 10.0)
+    scene = WorldScene(world)
+    body = get_embodiment("wheeled")
+    cfg = SysNavConfig().with_overrides([f"exploration.d_cover={d_cover}"])
+    agent = make_agent("sysnav", body, SimDetector(world, scene.mesh, "ideal", seed=0),
+                       PriorReasoner(shared_encoder(), rooms="home"), cfg, seed=0)
+    sim = Simulator(scene, body, seed=0)
+    here = np.array([7.0, 5.0])
+    obs = sim.reset(Pose(here[0], here[1], 0.0, 0.0))
+    agent.reset(GoalParser(shared_encoder()).parse("refrigerator"))
+    for _ in range(12):
+        agent.act(obs)
+        obs = sim.step(Command())
+    parts = agent.parts
+    grid = parts.perception.map.grid
+
+    def farthest(cells: np.ndarray) -> float:
+        r, c = np.divmod(cells, grid.cols)
+        return float(np.linalg.norm(grid.to_world(r, c) - here, axis=1).max())
+
+    vps = list(parts.builder.graph.viewpoints.values())
+    assert vps, "no viewpoint after the first panorama"
+    return {"explorer": agent.mid.explorer.config.d_cover,
+            "viewpoint": farthest(vps[0].coverage), "seen": farthest(agent.mid.seen)}
+
+
+def test_d_cover_set_at_the_top_reaches_the_explorer_the_viewpoints_and_the_coverage_mask():
+    default, wide = _reach(3.0), _reach(4.5)
+    assert default["explorer"] == 3.0 and wide["explorer"] == 4.5
+    for key in ("viewpoint", "seen"):
+        assert 2.8 < default[key] <= 3.05, (key, default)
+        assert 4.3 < wide[key] <= 4.55, (key, wide)
+
+
+def test_the_tree_round_trips_and_reports_what_differs_from_the_defaults():
+    cfg = SysNavConfig().with_overrides(["exploration.d_cover=4.5",
+                                         "room_policy.early_stop=false",
+                                         "local_planner.curvatures=[-0.5, 0.0, 0.5]",
+                                         "map.band_high=1.2"])
+    again = SysNavConfig.from_dict(cfg.to_dict())
+    assert again == cfg
+    assert again.local_planner.curvatures == (-0.5, 0.0, 0.5)
+    assert cfg.changes() == ["exploration.d_cover=4.5", "room_policy.early_stop=false",
+                             "map.band_high=1.2", "local_planner.curvatures=[-0.5, 0.0, 0.5]"]
+    assert SysNavConfig().changes() == []
+
+
+@pytest.mark.parametrize("item, words", [
+    ("exploration.d_cvr=4.5", "unknown key 'd_cvr'"),
+    ("explore.d_cover=4.5", "unknown key 'explore'"),
+    ("exploration=4.5", "is a section"),
+    ("exploration.d_cover.x=1", "is a value"),
+    ("exploration.d_cover=far", "expected a number"),
+    ("agent.confirm_views=2.5", "expected a whole number"),
+    ("room_policy.early_stop=1", "expected true or false"),
+    ("d_cover", "expected KEY=VALUE"),
+])
+def test_a_bad_override_names_the_problem(item, words):
+    with pytest.raises(SysNavInputError, match=words):
+        SysNavConfig().with_overrides([item])
+
+
+def test_an_unknown_key_on_the_command_line_exits_2_with_one_line(tmp_path):
+    env = dict(os.environ, HF_HUB_OFFLINE="1")
+    res = subprocess.run([sys.executable, "-m", "sysnav.cli.main", "eval", "--suite",
+                          "apartment-6", "--set", "exploration.d_cvr=4.5", "--out",
+                          str(tmp_path / "o")], capture_output=True, text=True, env=env,
+                         timeout=300)
+    assert res.returncode == 2, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "d_cvr" in res.stderr, res.stderr
+    assert not (tmp_path / "o").exists()
