@@ -47,9 +47,3 @@ class GridSpec:
         x = self.origin_x + (np.asarray(col, dtype=float) + 0.5) * self.resolution
         y = self.origin_y + (np.asarray(row, dtype=float) + 0.5) * self.resolution
         return np.stack([x, y], axis=-1)
-
-    def cell_centers(self) -> tuple[np.ndarray, np.ndarray]:
-        """World x and y of every cell centre, each of shape ``(rows, cols)``."""
-        xs = self.origin_x + (np.arange(self.cols) + 0.5) * self.resolution
-        ys = self.origin_y + (np.arange(self.rows) + 0.5) * self.resolution
-        return np.meshgrid(xs, ys)

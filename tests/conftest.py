@@ -9,8 +9,11 @@ import pytest
 from sysnav.sim.generator import generate_world
 from sysnav.sim.world import World
 
-N_APARTMENTS = 200
-N_BUILDINGS = 20
+# The generator's properties are checked over this many seeds: enough for every room type,
+# category and layout feature to turn up, few enough for the suite's time (a 60-room building
+# takes 8 s to generate here).
+N_APARTMENTS = 50
+N_BUILDINGS = 5
 
 
 @functools.lru_cache(maxsize=None)

@@ -4,6 +4,7 @@ it again from within reach, and a confident false detection is rejected, not sto
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sysnav.agents.registry import make_agent
 from sysnav.embodiments import get_embodiment
@@ -18,8 +19,9 @@ from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.world import WorldObject
 from sysnav.types import Detection, Pose
-
 from tests.worlds import box_room, two_rooms_world
+
+pytestmark = pytest.mark.slow
 
 START = (1.0, 2.0, 0.0)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
 from sysnav.control.base_autonomy import BaseAutonomy
@@ -43,6 +44,7 @@ def drive(sim: Simulator, nav: BaseAutonomy, occ: OccupancyMap, goal, limit: flo
     return commands
 
 
+@pytest.mark.slow
 def test_a_box_dropped_in_the_corridor_is_driven_around_without_contact():
     world = corridor()
     sim = Simulator(world, "wheeled", SimConfig(panorama=None))
@@ -76,6 +78,7 @@ def test_a_box_dropped_in_the_corridor_is_driven_around_without_contact():
     assert np.abs(traj[:, 2] - 1.2).max() > 0.3
 
 
+@pytest.mark.slow
 def test_a_step_is_crossed_by_the_quadruped_and_avoided_by_the_wheeled_robot():
     step = WorldObject("obj_0", "step", (6.0, 2.0, 0.06), (1.2, 4.0, 0.12), 0.0, "gray", {},
                        "room_0")
@@ -188,6 +191,7 @@ def test_off_centre_guide_is_moved_into_the_middle_of_a_tight_gap():
     assert np.allclose(planner.centred(path, planner.tree), path)
 
 
+@pytest.mark.slow
 def test_a_wheeled_robot_drives_through_a_bed_wardrobe_gap_with_6_cm_to_spare():
     """Exploration apartment 3003: the only way to the far side of a bedroom is a 0.72 m gap
     between the bed and the wardrobe. The robot turned at its mouth (the global path ran off
@@ -282,6 +286,7 @@ def _apartment_drive(seed: int, start: tuple[float, float], goal: tuple[float, f
     return nav.status, sim.collisions
 
 
+@pytest.mark.slow
 def test_a_humanoid_whose_path_bends_away_from_its_carrot_does_not_swing_in_place():
     """Apartment 702's first autonomy drive: the global path leaves the start one way, the
     carrot 1.8 m along it lies more than 90 degrees the other way. Turning to the carrot

@@ -10,7 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import sysnav
+from tests.cli import run_cli
+
+pytestmark = pytest.mark.slow
 
 FIGURES = ("agent_step_ms", "panorama_update_ms", "map_update_ms", "fusion_update_ms",
            "graph_update_ms", "local_planner_ms", "exploration_plan_ms", "panorama_step_ms")
@@ -56,6 +61,6 @@ def test_bench_against_a_revision_reports_every_budget_of_the_design_for_both():
 def test_bench_refuses_bad_options_in_one_line():
     for args in (("--seconds", "0"), ("--rounds", "0", "--against", "HEAD"),
                  ("--against", "no-such-revision-anywhere")):
-        res = sysnav_cli("bench", *args)
+        res = run_cli("bench", *args)
         assert res.returncode == 2, (args, res.stderr)
         assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr

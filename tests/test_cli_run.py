@@ -8,9 +8,13 @@ import os
 import subprocess
 import sys
 
-from sysnav.sim.world_io import save_world
+import pytest
 
+from sysnav.sim.world_io import save_world
+from tests.cli import run_cli
 from tests.conftest import cached_world
+
+pytestmark = pytest.mark.slow
 
 
 def sysnav(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -36,41 +40,32 @@ def test_demo_succeeds_offline_and_writes_four_files(tmp_path):
 def test_run_with_a_world_file_and_bad_inputs(tmp_path):
     w = tmp_path / "w.json"
     save_world(cached_world("apartment", 11, 7), w)
-    res = sysnav("run", "--world", str(w), "--goal", "xkcd qwzt", "--out", str(tmp_path / "r"))
+    res = run_cli("run", "--world", str(w), "--goal", "xkcd qwzt", "--out", str(tmp_path / "r"))
     assert res.returncode == 2 and "goal" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
-    res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--start", "1,2,x",
+    res = run_cli("run", "--world", str(w), "--goal", "bookshelf", "--start", "1,2,x",
                  "--out", str(tmp_path / "r"))
     assert res.returncode == 2
-    res = sysnav("run", "--world", str(tmp_path / "missing.json"), "--goal", "chair")
+    res = run_cli("run", "--world", str(tmp_path / "missing.json"), "--goal", "chair")
     assert res.returncode == 2 and "no such file" in res.stderr
-    res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--reasoner", "vlm",
+    res = run_cli("run", "--world", str(w), "--goal", "bookshelf", "--reasoner", "vlm",
                  "--out", str(tmp_path / "r"))
     assert res.returncode == 2 and "base URL" in res.stderr
-    res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--start", "0.0,0.0,0",
+    res = run_cli("run", "--world", str(w), "--goal", "bookshelf", "--start", "0.0,0.0,0",
                  "--out", str(tmp_path / "r"))
     assert res.returncode == 2 and "does not fit" in res.stderr
+    res = run_cli("run", "--world", str(w), "--goal", "bookshelf", "--set", "nope=1",
+                 "--out", str(tmp_path / "r"))
+    assert res.returncode == 2 and "nope" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    # The agent and any config value are chosen on the command line and recorded.
     res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--start", "4.35,9.85,1.3",
-                 "--time-limit", "120", "--reasoner", "oracle", "--quiet", "--out",
-                 str(tmp_path / "r"))
+                 "--time-limit", "60", "--reasoner", "oracle", "--agent", "frontier",
+                 "--set", "exploration.d_cover=4.0", "--quiet", "--out", str(tmp_path / "r"))
     assert res.returncode == 0, res.stderr[-2000:]
     episode = json.loads((tmp_path / "r" / "episode.json").read_text())
     assert episode["stop_reason"] in ("success", "wrong_object", "time_limit", "gave_up")
     assert episode["shortest_path_m"] is not None
-
-
-def test_run_chooses_the_agent_and_records_its_settings(tmp_path):
-    w = tmp_path / "w.json"
-    save_world(cached_world("apartment", 11, 7), w)
-    out = tmp_path / "f"
-    res = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--start", "4.35,9.85,1.3",
-                 "--time-limit", "20", "--agent", "frontier", "--set",
-                 "exploration.d_cover=4.0", "--quiet", "--out", str(out))
-    assert res.returncode == 0, res.stderr[-2000:]
-    episode = json.loads((out / "episode.json").read_text())
-    assert episode["agent"] == "frontier" and episode["stop_reason"] != "error"
-    assert episode["settings"]["agent"] == "frontier"
+    assert episode["agent"] == "frontier" and episode["settings"]["agent"] == "frontier"
     assert episode["settings"]["config"]["exploration"]["d_cover"] == 4.0
-    bad = sysnav("run", "--world", str(w), "--goal", "bookshelf", "--set", "nope=1",
-                 "--out", str(tmp_path / "b"))
-    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+

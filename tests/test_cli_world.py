@@ -7,12 +7,15 @@ import sys
 
 import pytest
 
+from tests.cli import run_cli
+
 
 def sysnav(*args: str, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "sysnav.cli.main", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_generate_and_render(tmp_path):
     a = tmp_path / "a.json"
     res = sysnav("world", "generate", "--kind", "apartment", "--seed", "1", "--out", str(a))
@@ -35,7 +38,7 @@ def test_generate_and_render(tmp_path):
 def test_bad_world_files_exit_2_with_one_line(tmp_path, content, needle):
     f = tmp_path / "w.json"
     f.write_text(content)
-    res = sysnav("world", "render", str(f), "--out", str(tmp_path / "w.png"))
+    res = run_cli("world", "render", str(f), "--out", str(tmp_path / "w.png"))
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1, res.stderr
@@ -44,14 +47,14 @@ def test_bad_world_files_exit_2_with_one_line(tmp_path, content, needle):
 
 
 def test_bad_options_exit_2(tmp_path):
-    res = sysnav("world", "generate", "--kind", "castle", "--seed", "1", "--out", "x.json",
-                 cwd=tmp_path)
+    res = run_cli("world", "generate", "--kind", "castle", "--seed", "1", "--out", "x.json",
+                  cwd=tmp_path)
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
-    res = sysnav("world", "generate", "--kind", "apartment", "--rooms", "40", "--seed", "1",
-                 "--out", "x.json", cwd=tmp_path)
+    res = run_cli("world", "generate", "--kind", "apartment", "--rooms", "40", "--seed", "1",
+                  "--out", "x.json", cwd=tmp_path)
     assert res.returncode == 2 and "--rooms" in res.stderr
-    res = sysnav("world", "render", str(tmp_path / "missing.json"), "--out", "x.png",
-                 cwd=tmp_path)
+    res = run_cli("world", "render", str(tmp_path / "missing.json"), "--out", "x.png",
+                  cwd=tmp_path)
     assert res.returncode == 2 and "no such file" in res.stderr
 
 
@@ -61,7 +64,6 @@ def test_check_names_a_door_off_its_wall_and_the_room_it_leaves_unreachable(tmp_
     both, as a user would want before an evaluation spends an hour there."""
     from sysnav.sim.world import Door, Room, Wall
     from sysnav.sim.world_io import save_world
-
     from tests.worlds import two_rooms_world
 
     world = two_rooms_world()
@@ -84,5 +86,5 @@ def test_check_names_a_door_off_its_wall_and_the_room_it_leaves_unreachable(tmp_
     assert any("room room_1 (bedroom) is unreachable" in line for line in lines), lines
     assert sum("unreachable" in line for line in lines) == 1, lines
     assert lines[-1] == "2 problem(s)"
-    res = sysnav("world", "check", str(bad), "--embodiment", "tank")
+    res = run_cli("world", "check", str(bad), "--embodiment", "tank")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1

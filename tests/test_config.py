@@ -3,10 +3,6 @@ tree round-trips through ``run.json``'s form, and a bad key or value is one clea
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -20,7 +16,7 @@ from sysnav.reasoning.prior import PriorReasoner
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import Simulator, WorldScene
 from sysnav.types import Command, Pose
-
+from tests.cli import run_cli
 from tests.worlds import box_room
 
 
@@ -53,6 +49,7 @@ def _reach(d_cover: float) -> dict[str, float]:
             "viewpoint": farthest(vps[0].coverage), "seen": farthest(agent.mid.seen)}
 
 
+@pytest.mark.slow
 def test_d_cover_set_at_the_top_reaches_the_explorer_the_viewpoints_and_the_coverage_mask():
     default, wide = _reach(3.0), _reach(4.5)
     assert default["explorer"] == 3.0 and wide["explorer"] == 4.5
@@ -90,11 +87,8 @@ def test_a_bad_override_names_the_problem(item, words):
 
 
 def test_an_unknown_key_on_the_command_line_exits_2_with_one_line(tmp_path):
-    env = dict(os.environ, HF_HUB_OFFLINE="1")
-    res = subprocess.run([sys.executable, "-m", "sysnav.cli.main", "eval", "--suite",
-                          "apartment-6", "--set", "exploration.d_cvr=4.5", "--out",
-                          str(tmp_path / "o")], capture_output=True, text=True, env=env,
-                         timeout=300)
+    res = run_cli("eval", "--suite", "apartment-6", "--set", "exploration.d_cvr=4.5", "--out",
+                  str(tmp_path / "o"))
     assert res.returncode == 2, res.stderr
     assert len(res.stderr.strip().splitlines()) == 1 and "d_cvr" in res.stderr, res.stderr
     assert not (tmp_path / "o").exists()

@@ -18,6 +18,8 @@ from sysnav.sim.truth import traversability
 from sysnav.sim.world import World, wall_piece_segments
 from sysnav.sim.world_io import world_to_dict, world_warnings
 
+pytestmark = pytest.mark.slow
+
 ROBOT_RADIUS = 0.3
 
 
@@ -88,6 +90,7 @@ def _check_geometry(world: World) -> None:
             assert not _boxes_overlap(o, other), f"{world.name}: {o.id} overlaps {other.id}"
 
 
+@pytest.mark.xdist_group("generated_worlds")
 def test_apartments_are_navigable_and_consistent(apartments):
     for world in apartments:
         assert 3 <= len(world.rooms) <= 10
@@ -97,6 +100,7 @@ def test_apartments_are_navigable_and_consistent(apartments):
         assert world_warnings(world) == []
 
 
+@pytest.mark.xdist_group("generated_worlds")
 def test_buildings_are_navigable_and_consistent(buildings):
     for world in buildings:
         assert 20 <= len(world.rooms) <= 60
@@ -110,6 +114,7 @@ def test_buildings_are_navigable_and_consistent(buildings):
         assert world_warnings(world) == []
 
 
+@pytest.mark.xdist_group("generated_worlds")
 def test_variety_over_seeds(apartments, buildings):
     cats = {o.category for w in apartments + buildings for o in w.objects}
     assert len(cats) >= 40
@@ -121,14 +126,17 @@ def test_variety_over_seeds(apartments, buildings):
     btypes = {r.type for w in buildings for r in w.rooms}
     assert {"office", "classroom", "lounge", "pantry", "restroom", "storage",
             "conference_room", "lab", "corridor"} <= btypes
+    # Layout features as shares of the apartments (seeds 0 to 49 give 0.74 L-shaped rooms, 0.26
+    # open-plan openings, 2.7 rooms with two doors or more and 0.3 loops per apartment).
+    n = len(apartments)
     l_shaped = sum(len(r.polygon) == 6 for w in apartments for r in w.rooms)
     open_plan = sum(d.extra.get("kind") == "opening" for w in apartments for d in w.doors)
-    assert l_shaped >= 20 and open_plan >= 20
+    assert l_shaped >= 0.1 * n and open_plan >= 0.1 * n
     multi_door = sum(sum(r.id in d.rooms for d in w.doors) >= 2 for w in apartments
                      for r in w.rooms if r.type not in ("living_room", "hallway"))
-    assert multi_door >= 50
+    assert multi_door >= 0.25 * n
     loops = sum(len(nx.cycle_basis(nx.Graph(_door_graph(w)))) > 0 for w in apartments)
-    assert loops >= 20
+    assert loops >= 0.1 * n
     stacked = {(o.category, w.object_by_id()[o.support].category) for w in apartments
                for o in w.objects if o.support}
     assert {("cup", "table"), ("tv_monitor", "tv_stand"), ("microwave", "counter")} <= stacked

@@ -10,6 +10,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from sysnav.agents.registry import make_agent
 from sysnav.control.motion import as_discrete
@@ -29,8 +30,9 @@ from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import Simulator, WorldScene
 from sysnav.sim.world import WorldObject
 from sysnav.types import Command, DiscreteAction, Pose
-
 from tests.worlds import box_room
+
+pytestmark = pytest.mark.slow
 
 
 def _frame(world, pose: Pose):

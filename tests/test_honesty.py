@@ -43,7 +43,7 @@ def test_agent_code_reaches_only_agent_and_shared_modules():
     one of the shared data modules, none of which import truth."""
     root = Path(sysnav.__file__).parent
     shared = {"sysnav", "sysnav.types", "sysnav.grid", "sysnav.errors", "sysnav.embodiments",
-              "sysnav.jsonio", "sysnav.vocabulary"}
+              "sysnav.jsonio", "sysnav.vocabulary", "sysnav.jpeg"}
     allowed = tuple(f"sysnav.{p}" for p in AGENT)
     for pkg in AGENT:
         for f in (root / pkg).rglob("*.py"):

@@ -13,7 +13,7 @@ ROOT = Path(sysnav.__file__).parent
 # packages in one layer are peers that do not import each other.
 LAYERS = [
     {"errors"},
-    {"types", "grid", "embodiments", "vocabulary", "jsonio"},
+    {"types", "grid", "embodiments", "vocabulary", "jsonio", "jpeg"},
     {"perception", "reasoning", "sim"},
     {"scene", "control"},
     {"planning"},

@@ -19,7 +19,6 @@ from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
 from sysnav.types import Command, Pose
 from sysnav.vocabulary import CONFUSABLE
-
 from tests.conftest import cached_world
 from tests.worlds import box_room
 
@@ -141,6 +140,7 @@ def test_two_chairs_side_by_side_stay_two():
     assert abs(chairs[0].center[1] - 3.7) < 0.2 and abs(chairs[1].center[1] - 4.35) < 0.2
 
 
+@pytest.mark.slow
 def test_sim_detector_recall_falls_with_distance():
     """Per view, a 0.5 m object: about 0.85 at 3 m, about 0.3 at 8 m (realistic preset)."""
     objs = [WorldObject("obj_0", "box", (4.0, 3.0, 0.6), (0.5, 0.5, 0.5), 0.0, "brown", {},
@@ -168,6 +168,7 @@ def test_sim_detector_recall_falls_with_distance():
     assert rates["hard"][0] < near and rates["hard"][1] < far
 
 
+@pytest.mark.slow
 def test_sim_detector_confusions_false_positives_and_confidences():
     body = get_embodiment("wheeled")
     confused = true_dets = fps = views = 0

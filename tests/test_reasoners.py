@@ -21,7 +21,6 @@ from sysnav.sim.mesh import COLOUR_RGB
 from sysnav.sim.sensors import PanoramaSpec
 from sysnav.sim.simulator import SimConfig, Simulator
 from sysnav.types import Goal, Pose
-
 from tests.worlds import box_room, two_rooms_world
 
 SECRET = "sk-test-SECRET-0123456789"
@@ -248,6 +247,7 @@ def test_oracle_reads_the_truth():
     assert oracle.object_attribute(chair, "color").value == "red"
 
 
+@pytest.mark.slow
 def test_prior_names_the_rooms_of_generated_buildings_from_their_objects():
     """Room types from the objects in them, over three generated 40-room buildings (117
     furnished rooms). With the dictionary words as prompts the prior read 62% of them right

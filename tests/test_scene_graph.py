@@ -19,7 +19,6 @@ from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Door, Room, Wall, World
 from sysnav.types import Pose
-
 from tests.conftest import cached_world
 from tests.worlds import two_rooms_world
 
@@ -59,6 +58,7 @@ def test_room_ids_stay_put_as_the_map_grows():
     assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 2.5) < 0.6
 
 
+@pytest.mark.slow
 def test_a_door_beside_a_short_wall_stub_still_splits_two_rooms():
     """The door leaves a 0.55 m stub of wall to the corner: too short to read as a wall run,
     and the upside-down LiDAR sees it no taller than a cabinet. The panorama's depth shows
@@ -93,6 +93,7 @@ def test_a_door_beside_a_short_wall_stub_still_splits_two_rooms():
     assert abs(door[0] - 5.0) < 0.3 and abs(door[1] - 4.0) < 0.6
 
 
+@pytest.mark.slow
 def test_a_kitchen_lined_with_counters_is_a_room_of_its_own():
     """Apartment 910's kitchen: counters and appliances along its walls leave 4.3 m2 of floor.
     When every long run of occupied cells counted as wall, the counters walled that floor
@@ -112,6 +113,7 @@ def test_a_kitchen_lined_with_counters_is_a_room_of_its_own():
     assert max(ious) >= 0.5
 
 
+@pytest.mark.slow
 def test_a_viewpoint_is_added_past_d_cover_and_not_before():
     pts = [(0.0, 0.0), (20.0, 0.0), (20.0, 2.4), (0.0, 2.4)]
     walls = [Wall(pts[i], pts[(i + 1) % 4], 0.12, 2.6) for i in range(4)]
@@ -135,6 +137,7 @@ def test_a_viewpoint_is_added_past_d_cover_and_not_before():
     assert vp.image is not None and len(vp.image) < 60_000
 
 
+@pytest.mark.slow
 def test_every_object_node_has_exactly_one_room_edge_and_export_is_valid():
     world = cached_world("apartment", 3)
     body = get_embodiment("wheeled")

@@ -27,7 +27,12 @@ from sysnav.reasoning.goal import GoalParser
 from sysnav.reasoning.prior import PriorReasoner
 from sysnav.sim.sim_detector import SimDetector
 from sysnav.sim.simulator import Simulator, WorldScene
-from sysnav.sim.world_io import load_world, world_from_dict, world_to_dict, world_warnings
+from sysnav.sim.world_io import (
+    load_world,
+    world_from_dict,
+    world_to_dict,
+    world_warnings,
+)
 from sysnav.types import Detection, Goal, Pose
 
 START = (3.5, 2.5, 0.0)
@@ -91,6 +96,7 @@ def test_the_loader_maps_categories_keeps_the_authors_words_and_writes_them_back
     assert world_warnings(world) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("goal", ["oven", "stove", "bookshelf", "bookcase", "counter", "tv"])
 def test_every_synonym_of_a_goal_finds_the_object_the_world_calls_by_another(goal, encoder,
                                                                               tmp_path):

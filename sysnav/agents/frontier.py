@@ -17,7 +17,8 @@ import numpy as np
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.planning.frontiers import Frontier, frontier_clusters
-from sysnav.reasoning.protocol import ObjectInfo, RoomInfo
+from sysnav.planning.targets import object_info
+from sysnav.reasoning.protocol import RoomInfo
 from sysnav.scene.graph import ObjectNode
 from sysnav.types import Observation
 
@@ -98,8 +99,7 @@ class SemanticFrontierExploration(FrontierExploration):
         cands = []
         for f in frontiers[:12]:
             near = np.linalg.norm(centres - f.centroid, axis=1) < FRONTIER_CONTEXT
-            infos = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size,
-                                dict(o.attributes)) for o, n in zip(objs, near) if n]
+            infos = [object_info(o) for o, n in zip(objs, near) if n]
             seen = np.linalg.norm(at - f.centroid, axis=1) < FRONTIER_CONTEXT
             cands.append(RoomInfo(f"frontier_{f.id}", "unknown", 0.0, infos, f.distance,
                                   float(f.size) * parts.perception.map.grid.resolution ** 2,

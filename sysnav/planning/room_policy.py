@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sysnav.planning.targets import object_info
 from sysnav.reasoning.protocol import ObjectInfo, Reasoner, RoomInfo
 from sysnav.scene.graph import RoomNode, SceneGraph
 from sysnav.types import Goal
@@ -27,8 +28,7 @@ class RoomPolicyConfig:
 
 def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray,
               glimpses: list[ObjectInfo] | None = None) -> RoomInfo:
-    objs = [ObjectInfo(o.id, o.category, o.confidence, o.center, o.size, dict(o.attributes))
-            for o in graph.objects_in(room.id)]
+    objs = [object_info(o) for o in graph.objects_in(room.id)]
     return RoomInfo(room.id, room.type, room.type_confidence, objs,
                     float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
                     room.state, room.centroid, room.polygon, glimpses=list(glimpses or []))

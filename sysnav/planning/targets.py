@@ -29,7 +29,9 @@ BOX_ERROR = 0.1
 MAX_DEFERS = 3
 
 
-def object_info(node: ObjectNode, inst: ObjectInstance | None) -> ObjectInfo:
+def object_info(node: ObjectNode, inst: ObjectInstance | None = None) -> ObjectInfo:
+    """What the reasoner is told of an object node (with its best view when the instance
+    is given)."""
     image = inst.best_view if inst is not None else None
     return ObjectInfo(node.id, node.category, node.confidence, node.center, node.size,
                       dict(node.attributes), image)

@@ -160,7 +160,3 @@ class GoalParser:
                 constraints.append(self._constraint(part, text))
         word = V.normalize(_ARTICLE.sub("", head))
         return Goal(category, constraints, text, word if word != category else "")
-
-
-def parse_goal(text: str, encoder: TextEncoder | None = None) -> Goal:
-    return GoalParser(encoder).parse(text)

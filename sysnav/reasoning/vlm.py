@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import base64
 import hashlib
-import io
 import json
 import os
 import re
@@ -27,6 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from sysnav.jpeg import encode_jpeg
 from sysnav.reasoning.prior import PriorReasoner
 from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
                                        ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
@@ -93,15 +93,11 @@ def _schema_check(answer: Any, schema: dict[str, Any]) -> dict[str, Any]:
 
 def encode_image(image: np.ndarray, max_side: int) -> str:
     """A JPEG data URL, downscaled so its longer side is at most ``max_side``."""
-    from PIL import Image
-
-    img = Image.fromarray(np.ascontiguousarray(image[..., :3]).astype(np.uint8))
-    scale = max_side / max(img.size)
-    if scale < 1:
-        img = img.resize((max(1, int(img.size[0] * scale)), max(1, int(img.size[1] * scale))))
-    buf = io.BytesIO()
-    img.save(buf, format="JPEG", quality=85)
-    return "data:image/jpeg;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    h, w = image.shape[:2]
+    scale = max_side / max(w, h)
+    size = (max(1, int(w * scale)), max(1, int(h * scale))) if scale < 1 else None
+    data = encode_jpeg(image, size, quality=85)
+    return "data:image/jpeg;base64," + base64.b64encode(data).decode("ascii")
 
 
 def _strip_fences(text: str) -> str:

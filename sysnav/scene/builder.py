@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from sysnav.grid import GridSpec
+from sysnav.jpeg import encode_jpeg
 from sysnav.perception.instances import ObjectInstance
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph, ViewpointNode
@@ -113,13 +114,8 @@ def _coarsen(occ: OccupancyMap, resolution: float
 
 def encode_panorama(rgb: np.ndarray, width: int) -> bytes:
     """JPEG, ``width`` wide, the aspect kept (a panorama's 2:1 gives ``width // 2`` rows)."""
-    from PIL import Image
-
-    img = Image.fromarray(np.ascontiguousarray(rgb))
-    img = img.resize((width, max(1, int(round(width * rgb.shape[0] / rgb.shape[1])))))
-    buf = io.BytesIO()
-    img.save(buf, format="JPEG", quality=80)
-    return buf.getvalue()
+    return encode_jpeg(rgb, (width, max(1, int(round(width * rgb.shape[0] / rgb.shape[1])))),
+                       quality=80)
 
 
 def _filled(panorama: Panorama) -> np.ndarray:

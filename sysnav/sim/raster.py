@@ -6,7 +6,6 @@ window, so that cost scales with the area drawn and not with the whole grid.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 
 import numpy as np
 import shapely
@@ -46,11 +45,3 @@ def draw(mask: np.ndarray, grid: GridSpec, geom: BaseGeometry, value: bool = Tru
         mask[rs, cs] |= inside
     else:
         mask[rs, cs] &= ~inside
-
-
-def rasterize(grid: GridSpec, geoms: Iterable[BaseGeometry], pad: float = 0.0) -> np.ndarray:
-    """A boolean mask of the cells covered by any of ``geoms``."""
-    mask = np.zeros(grid.shape, dtype=bool)
-    for g in geoms:
-        draw(mask, grid, g, pad=pad)
-    return mask
