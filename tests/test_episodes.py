@@ -12,15 +12,18 @@ import pytest
 
 from sysnav.embodiments import get_embodiment
 from sysnav.errors import FormatError
-from sysnav.eval.episodes import (EpisodeMaker, goal_candidates, load_episodes,
-                                  make_episodes_file)
+from sysnav.eval.episodes import (
+    EpisodeMaker,
+    goal_candidates,
+    load_episodes,
+    make_episodes_file,
+)
 from sysnav.eval.metrics import spl, spt
 from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import visible_from
 from sysnav.sim.world_io import save_world
 from sysnav.types import Pose
-
 from tests.conftest import cached_world
 from tests.worlds import two_rooms_world
 
@@ -47,6 +50,7 @@ def test_constraint_goals_list_exactly_the_right_targets():
     assert _targets(w, "microwave, black") is None
 
 
+@pytest.mark.slow
 def test_made_episodes_carry_correct_difficulty_and_targets(tmp_path):
     worlds = []
     for seed in (21, 22, 23):
@@ -124,6 +128,7 @@ def test_episode_file_errors(tmp_path):
         load_episodes(f)
 
 
+@pytest.mark.slow
 def test_cli_episodes_make(tmp_path):
     w = tmp_path / "w.json"
     save_world(cached_world("apartment", 21), w)
@@ -145,3 +150,24 @@ def test_maker_difficulty_subset():
     world = cached_world("apartment", 24)
     eps = EpisodeMaker("wheeled").make([("w.json", world)], 8, 1, difficulties=("hard",))
     assert {e.difficulty for e in eps} == {"hard"}
+
+
+def test_a_failed_episode_is_put_down_to_the_first_thing_that_went_wrong():
+    from sysnav.sim.scoring import BeliefObject, failure_kind
+    from sysnav.sim.world import WorldObject
+
+    cup = WorldObject("obj_1", "cup", (2.0, 2.0, 0.8), (0.1, 0.1, 0.1), 0.0, "red", {}, "r")
+    objs = {"obj_1": cup}
+    near = BeliefObject("cup", (2.2, 2.1, 0.8), False)
+    far = BeliefObject("cup", (5.0, 5.0, 0.8), False)
+
+    def kind(reported, believed, stop="time_limit", targets=("obj_1",)):
+        return failure_kind(objs, list(targets), "cup", reported, believed, stop)
+
+    assert kind({}, [], targets=()) == "no_target"
+    assert kind({"obj_1": {"bottle"}}, [near]) == "never_seen", "reported, but not as a cup"
+    assert kind({"obj_1": {"cup"}}, [far]) == "seen_not_confirmed"
+    assert kind({"obj_1": {"cup"}}, [BeliefObject("cup", near.center, True)]) == "rejected"
+    assert kind({"obj_1": {"cup"}}, [near], "gave_up") == "not_reached"
+    assert kind({"obj_1": {"cup"}}, [near], "wrong_object") == "wrong_object"
+    assert kind({}, [], "error") == "error"

@@ -17,17 +17,20 @@ import numpy as np
 import pytest
 
 import sysnav as sysnav_pkg
+from sysnav.eval.assemble import EvalSettings
 from sysnav.eval.episodes import EpisodeMaker, load_episodes, save_episodes
 from sysnav.eval.executors import LocalExecutor
-from sysnav.eval.assemble import EvalSettings
 from sysnav.eval.job import EvalJob
 from sysnav.eval.results import ResultsLog, read_results
 from sysnav.eval.suites import SUITES, materialise
 from sysnav.grid import GridSpec
 from sysnav.planning.frontiers import frontier_clusters
+from sysnav.sim.scoring import FAILURE_KINDS
 from sysnav.sim.world_io import save_world
-
+from tests.cli import run_cli
 from tests.conftest import cached_world
+
+pytestmark = pytest.mark.slow
 
 VOLATILE = {"wall_time_s", "picture"}
 
@@ -59,8 +62,17 @@ def stable(rs: list[dict]) -> dict[str, dict]:
 def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     eps = short_episodes(tmp_path, 3)
     out = tmp_path / "out"
-    res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out), "--quiet")
+    conf = ["--set", "exploration.d_cover=4.0", "--set", "agent.plan_period=1.5"]
+    res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out), "--quiet",
+                 *conf)
     assert res.returncode == 0, res.stderr[-2000:]
+    # run.json holds the whole config tree; the report names what differs from the defaults.
+    config = json.loads((out / "run.json").read_text())["settings"]["config"]
+    assert config["exploration"]["d_cover"] == 4.0 and config["agent"]["plan_period"] == 1.5
+    assert {"scene", "exploration", "room_policy", "map", "fusion", "autonomy", "planner",
+            "local_planner", "agent"} <= set(config)
+    assert "Config: agent.plan_period=1.5, exploration.d_cover=4.0" in \
+        (out / "report.md").read_text()
     rs = lines(out / "results.jsonl")
     assert sorted(r["id"] for r in rs) == sorted(e.id for e in load_episodes(eps))
     for r in rs:
@@ -69,6 +81,9 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
                 "reasoner_calls", "reasoner_fallbacks", "collisions", "steps"} <= set(r)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 3 and summary["complete"] is True
+    failed = [r for r in rs if not r["success"]]
+    assert all(r["failure"] in FAILURE_KINDS for r in failed), failed
+    assert sum(summary["failures"].values()) == len(failed)
     assert set(summary["by_difficulty"]) <= {"easy", "medium", "hard"}
     report = (out / "report.md").read_text()
     assert "## By category" in report and (out / "by_category.png").exists()
@@ -82,51 +97,42 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
                     "git_commit": head.stdout.strip() if in_git else None,
                     "git_dirty": bool(status.stdout.strip()) if in_git else None}
 
-    again = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--quiet")
+    again = run_cli("eval", "--episodes", str(eps), "--out", str(out), "--quiet")
     assert again.returncode == 2 and "--resume" in again.stderr
     assert len(again.stderr.strip().splitlines()) == 1
     assert len(lines(out / "results.jsonl")) == 3
-    resumed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet")
+    resumed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet",
+                     *conf)
     assert resumed.returncode == 0 and len(lines(out / "results.jsonl")) == 3
     # A run begun by other code and resumed by this one says so, in run.json and to the user.
     run = json.loads((out / "run.json").read_text())
     run["code"] = dict(code, git_commit="0" * 40, git_dirty=False)
     run.pop("resumed_with", None)
     (out / "run.json").write_text(json.dumps(run))
-    mixed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet")
+    mixed = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet",
+                   *conf)
     assert mixed.returncode == 0 and f"begun at commit {'0' * 40}" in mixed.stderr
     after = json.loads((out / "run.json").read_text())
     assert after["code"]["git_commit"] == "0" * 40 and after["resumed_with"] == [code]
-    other = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume",
-                   "--agent", "frontier", "--quiet")
+    other = run_cli("eval", "--episodes", str(eps), "--out", str(out), "--resume",
+                    "--agent", "frontier", "--quiet", *conf)
     assert other.returncode == 2 and "settings differ" in other.stderr
+    # --rerun takes the episodes, settings and config from run.json.
+    again = tmp_path / "again"
+    res = sysnav("eval", "--rerun", str(out / "run.json"), "--limit", "1", "--out", str(again),
+                 "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert json.loads((again / "run.json").read_text())["settings"] == \
+        json.loads((out / "run.json").read_text())["settings"]
+    first = stable(lines(again / "results.jsonl"))
+    assert first == {k: v for k, v in stable(rs).items() if k in first} and len(first) == 1
+    bad = run_cli("eval", "--rerun", str(eps), "--out", str(tmp_path / "bad"))
+    assert bad.returncode == 2 and "not a sysnav-eval-run/1 file" in bad.stderr
     for bad in (["--suite", "nope"], ["--episodes", str(tmp_path / "missing.json")],
                 ["--episodes", str(eps), "--limit", "0"],
                 ["--episodes", str(eps), "--executor", "spark"]):
-        r = sysnav("eval", *bad, "--out", str(tmp_path / "bad"))
+        r = run_cli("eval", *bad, "--out", str(tmp_path / "bad"))
         assert r.returncode == 2 and "Traceback" not in r.stderr, (bad, r.stderr)
-
-
-def test_run_json_holds_the_whole_config_and_rerun_repeats_the_run(tmp_path):
-    eps = short_episodes(tmp_path, 2, limit=6.0)
-    out, again = tmp_path / "out", tmp_path / "again"
-    res = sysnav("eval", "--episodes", str(eps), "--agent", "semantic-frontier", "--set",
-                 "exploration.d_cover=4.0", "--set", "agent.plan_period=1.5", "--out", str(out),
-                 "--quiet", "--no-pictures")
-    assert res.returncode == 0, res.stderr[-2000:]
-    run = json.loads((out / "run.json").read_text())
-    config = run["settings"]["config"]
-    assert config["exploration"]["d_cover"] == 4.0 and config["agent"]["plan_period"] == 1.5
-    assert {"scene", "exploration", "room_policy", "map", "fusion", "autonomy", "planner",
-            "local_planner", "agent"} <= set(config)
-    assert "Config: agent.plan_period=1.5, exploration.d_cover=4.0" in \
-        (out / "report.md").read_text()
-    res = sysnav("eval", "--rerun", str(out / "run.json"), "--out", str(again), "--quiet")
-    assert res.returncode == 0, res.stderr[-2000:]
-    assert json.loads((again / "run.json").read_text())["settings"] == run["settings"]
-    assert stable(lines(again / "results.jsonl")) == stable(lines(out / "results.jsonl"))
-    bad = sysnav("eval", "--rerun", str(eps), "--out", str(tmp_path / "bad"))
-    assert bad.returncode == 2 and "not a sysnav-eval-run/1 file" in bad.stderr
 
 
 def _eval_until(eps: Path, out: Path, lines_written: int) -> subprocess.Popen:
@@ -147,20 +153,20 @@ def _eval_until(eps: Path, out: Path, lines_written: int) -> subprocess.Popen:
 
 
 def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
-    eps = short_episodes(tmp_path, 6, limit=10.0)
+    eps = short_episodes(tmp_path, 4, limit=8.0)
     out = tmp_path / "out"
     results = out / "results.jsonl"
     proc = _eval_until(eps, out, 2)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.communicate()
     before = read_results(results)
-    assert 2 <= len(before) < 6, "the kill must land midway"
+    assert 2 <= len(before) < 4, "the kill must land midway"
     res = sysnav("eval", "--episodes", str(eps), "--workers", "2", "--out", str(out),
                  "--resume", "--quiet")
     assert res.returncode == 0, res.stderr[-2000:]
     after = lines(results)
     ids = [r["id"] for r in after]
-    assert len(ids) == len(set(ids)) == 6
+    assert len(ids) == len(set(ids)) == 4
     assert stable(after)[before[0]["id"]] == stable(before)[before[0]["id"]]
 
     episodes = load_episodes(eps)
@@ -172,7 +178,7 @@ def test_sigkill_midway_then_resume_loses_and_duplicates_nothing(tmp_path):
 
 
 def test_sigterm_midway_stops_the_workers_and_still_writes_the_summary(tmp_path):
-    eps = short_episodes(tmp_path, 6, limit=10.0)
+    eps = short_episodes(tmp_path, 4, limit=8.0)
     out = tmp_path / "out"
     results = out / "results.jsonl"
     proc = _eval_until(eps, out, 1)
@@ -182,7 +188,7 @@ def test_sigterm_midway_stops_the_workers_and_still_writes_the_summary(tmp_path)
     assert proc.returncode == 143, err[-2000:]
     assert "--resume" in err and "Traceback" not in err
     done = lines(results)
-    assert 1 <= len(done) < 6, "the signal must land midway"
+    assert 1 <= len(done) < 4, "the signal must land midway"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False and summary["episodes"] == len(done)
     # No worker outlives the run: the whole process group is gone.

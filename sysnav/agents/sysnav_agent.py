@@ -94,6 +94,7 @@ class SysNavAgent:
         self._panoramas = 0
         self._graph_at = -1e9
         self._rooms_at = -1e9
+        self._last: tuple[float, Command] | None = None
 
     def artifacts(self) -> AgentArtifacts:
         parts = self.parts
@@ -113,8 +114,20 @@ class SysNavAgent:
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()
         cmd = as_discrete(self._act(obs), self.body)
+        self._last = (obs.t, cmd)
         self.parts.timings.setdefault("step", []).append((time.perf_counter() - t0) * 1000)
         return cmd
+
+    def _tried(self, obs: Observation) -> tuple[float, float] | None:
+        """The move the last command asked for, as a world heading and a distance (None for
+        a discrete body: its forward step, along its yaw)."""
+        if self.body.discrete or self._last is None:
+            return None
+        t, cmd = self._last
+        speed = math.hypot(cmd.vx, cmd.vy)
+        if speed < 1e-6:
+            return None
+        return obs.pose.yaw + math.atan2(cmd.vy, cmd.vx), speed * max(obs.t - t, 0.0)
 
     def _act(self, obs: Observation) -> Command:
         if self.mode is Mode.DONE:
@@ -122,7 +135,7 @@ class SysNavAgent:
         parts = self.parts
         here = np.array([obs.pose.x, obs.pose.y])
         parts.trajectory.append((obs.pose.x, obs.pose.y))
-        upd = parts.perception.update(obs)
+        upd = parts.perception.update(obs, self._tried(obs))
         if upd.panorama:
             self._panoramas += 1
             with parts.timed("panorama"):

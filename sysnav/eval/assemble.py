@@ -15,6 +15,7 @@ from sysnav.agents.protocol import Agent
 from sysnav.agents.registry import make_agent
 from sysnav.embodiments import Embodiment, get_embodiment
 from sysnav.errors import SysNavInputError
+from sysnav.perception.detector import Detector
 from sysnav.eval.episodes import Episode
 from sysnav.reasoning.protocol import Reasoner
 from sysnav.sim.simulator import WorldScene
@@ -87,6 +88,7 @@ class Assembled:
     goal: Goal
     agent: Agent
     reasoner: Reasoner
+    detector: Detector | None = None
 
 
 def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: int
@@ -107,4 +109,4 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
                              episode.target_ids, settings.vlm_base_url, settings.vlm_model)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
-    return Assembled(scene, body, goal, agent, reasoner)
+    return Assembled(scene, body, goal, agent, reasoner, detector)

@@ -60,12 +60,13 @@ def run_job(job: EvalJob) -> dict[str, Any]:
     ep, st = job.episode, job.settings
     try:
         from sysnav.eval.assemble import assemble
-        from sysnav.eval.runner import run_episode
+        from sysnav.eval.runner import goal_kind, run_episode
 
         parts = assemble(_scene(job.world_json), ep, st, job.seed)
         run = run_episode(parts, ep, seed=job.seed)
         result = run.result
         result.category = parts.goal.category
+        result.goal_kind = goal_kind(parts.goal)
         if st.pictures and job.out_dir and not result.success and run.sim is not None:
             result.picture = _picture(job, parts.scene.world, run)
     except Exception as exc:  # recorded in the result line; the evaluation goes on

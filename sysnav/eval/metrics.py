@@ -24,8 +24,12 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     n = len(results)
     ok = [r for r in results if r.get("success")]
     stops: dict[str, int] = {}
+    failures: dict[str, int] = {}
     for r in results:
         stops[r.get("stop_reason", "error")] = stops.get(r.get("stop_reason", "error"), 0) + 1
+        if not r.get("success"):
+            kind = r.get("failure") or "unknown"
+            failures[kind] = failures.get(kind, 0) + 1
 
     def mean(key: str, rs: list[dict[str, Any]]) -> float | None:
         return round(sum(float(r.get(key) or 0.0) for r in rs) / len(rs), 4) if rs else None
@@ -36,11 +40,13 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             "reasoner_calls_per_episode": mean("reasoner_calls", results),
             "reasoner_fallbacks": sum(int(r.get("reasoner_fallbacks") or 0) for r in results),
             "collisions": sum(int(r.get("collisions") or 0) for r in results),
-            "stop_reasons": dict(sorted(stops.items()))}
+            "stop_reasons": dict(sorted(stops.items())),
+            "failures": dict(sorted(failures.items()))}
 
 
 def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
-    """``summary.json``: the totals, and the same by difficulty and by category."""
+    """``summary.json``: the totals, and the same by difficulty, by category and by goal
+    kind (plain, or the constraint kinds)."""
     def by(key: str) -> dict[str, Any]:
         groups: dict[str, list[dict[str, Any]]] = {}
         for r in results:
@@ -49,4 +55,5 @@ def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
 
     agents = sorted({str(r.get("agent")) for r in results})
     return {"format": "sysnav-summary/1", "agents": agents, **aggregate(results),
-            "by_difficulty": by("difficulty"), "by_category": by("category")}
+            "by_difficulty": by("difficulty"), "by_category": by("category"),
+            "by_goal_kind": by("goal_kind")}

@@ -23,12 +23,13 @@ def _fmt(v: Any) -> str:
 
 
 def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
-    lines = [f"| {name} | episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [f"| {name} | episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep | failures |",
+             "|---|---|---|---|---|---|---|---|"]
     for k, g in groups.items():
+        fails = ", ".join(f"{f} {n}" for f, n in g.get("failures", {}).items()) or "-"
         lines.append(f"| {k} | {g['episodes']} | {_fmt(g['SR'])} | {_fmt(g['SPL'])} | "
                      f"{_fmt(g['SPT'])} | {_fmt(g['AT'])} | "
-                     f"{_fmt(g['reasoner_calls_per_episode'])} |")
+                     f"{_fmt(g['reasoner_calls_per_episode'])} | {fails} |")
     return lines
 
 
@@ -72,17 +73,24 @@ def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any
              f"{_fmt(summary['reasoner_calls_per_episode'])} | {summary['collisions']} |", "",
              "Stop reasons: " + ", ".join(f"{k} {v}" for k, v in
                                           summary["stop_reasons"].items()), "",
+             "Failure kinds (target never seen by the detector, seen but never confirmed, "
+             "confirmed but rejected, accepted but not reached, stopped at a wrong object): "
+             + (", ".join(f"{k} {v}" for k, v in summary.get("failures", {}).items())
+                or "none"), "",
              "## By difficulty", "", *_table(summary["by_difficulty"], "difficulty"), "",
              "![SR and SPL by difficulty](by_difficulty.png)", "",
              "## By category", "", *_table(summary["by_category"], "category"), "",
-             "![SR and SPL by category](by_category.png)", ""]
+             "![SR and SPL by category](by_category.png)", "",
+             "## By goal kind", "", *_table(summary.get("by_goal_kind", {}), "goal kind"), ""]
     failed = sorted((r for r in results if not r.get("success")), key=lambda r: r["id"])
     lines += [f"## Failed episodes ({len(failed)})", "",
-              "| id | goal | difficulty | stop reason | time (s) | note |", "|---|---|---|---|---|---|"]
+              "| id | goal | difficulty | stop reason | failure | time (s) | note |",
+              "|---|---|---|---|---|---|---|"]
     for r in failed:
         note = (r.get("error") or "").splitlines()[0][:80] if r.get("error") else ""
         lines.append(f"| {r['id']} | {r.get('goal', '')} | {r.get('difficulty') or '-'} | "
-                     f"{r.get('stop_reason')} | {_fmt(r.get('time_s'))} | {note} |")
+                     f"{r.get('stop_reason')} | {r.get('failure') or '-'} | "
+                     f"{_fmt(r.get('time_s'))} | {note} |")
     pictures = [r for r in failed if r.get("picture") and (out / r["picture"]).exists()]
     if pictures:
         lines += ["", f"Pictures of the first {min(len(pictures), MAX_PICTURES)}:", ""]

@@ -18,11 +18,12 @@ from sysnav.control.base_autonomy import NavStatus
 from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode
 from sysnav.eval.metrics import spl, spt
-from sysnav.sim.scoring import EpisodeScorer
+from sysnav.sim.scoring import BeliefObject, EpisodeScorer, failure_kind
 from sysnav.sim.simulator import SimConfig, Simulator
-from sysnav.types import Pose
+from sysnav.types import Goal, Pose
 
-OPTIONAL = ("error", "traceback", "category", "picture", "index", "world")
+OPTIONAL = ("failure", "error", "traceback", "category", "goal_kind", "picture", "index",
+            "world")
 
 
 @dataclass
@@ -45,9 +46,12 @@ class EpisodeResult:
     collisions: int = 0
     wall_time_s: float = 0.0
     steps: int = 0
+    first_contact: dict[str, float] | None = None
+    failure: str | None = None
     error: str | None = None
     traceback: str | None = None
     category: str | None = None
+    goal_kind: str | None = None
     picture: str | None = None
     index: int | None = None
     world: str | None = None
@@ -55,11 +59,31 @@ class EpisodeResult:
     @staticmethod
     def failed(episode: Episode, agent: str, why: str) -> "EpisodeResult":
         """An episode that did not run to an end."""
-        return EpisodeResult(episode.id, agent, episode.goal, episode.difficulty, error=why)
+        return EpisodeResult(episode.id, agent, episode.goal, episode.difficulty,
+                             failure="error", error=why)
 
     def to_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)
                 if f.name not in OPTIONAL or getattr(self, f.name) is not None}
+
+
+def _failure(parts: Assembled, episode: Episode, art: AgentArtifacts, reason: str
+             ) -> str | None:
+    """The failure kind (``sim.scoring.failure_kind``), when the detector keeps a record of
+    what it reported (the simulated one does; a real detector has no truth to keep)."""
+    reported = getattr(parts.detector, "reported", None)
+    if reported is None:
+        return None
+    graph = art.scene_graph
+    believed = [BeliefObject(o.category, o.center, o.rejected)
+                for o in (graph.objects.values() if graph is not None else ())]
+    return failure_kind(parts.scene.world.object_by_id(), episode.target_ids,
+                        parts.goal.category, reported, believed, reason)
+
+
+def goal_kind(goal: Goal) -> str:
+    """``plain``, or the goal's constraint kinds (``attribute``, ``relation``, ``room``)."""
+    return "+".join(sorted({c.kind for c in goal.constraints})) or "plain"
 
 
 @dataclass
@@ -113,9 +137,13 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         res.reasoner_calls = art.reasoner_calls
         res.reasoner_fallbacks = art.reasoner_fallbacks
         res.collisions = sim.collisions
+        res.first_contact = sim.first_contact
         res.steps = sim.steps
+        if not success:
+            res.failure = _failure(parts, episode, art, reason)
     except Exception as exc:  # a failed episode is recorded, the evaluation goes on
         res.error = f"{type(exc).__name__}: {exc}"
         res.traceback = traceback.format_exc(limit=6)
+        res.failure = "error"
     res.wall_time_s = round(time.perf_counter() - t0, 2)
     return EpisodeRun(res, sim, agent)

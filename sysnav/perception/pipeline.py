@@ -39,12 +39,15 @@ class PerceptionUpdate:
     changed: list[str] = field(default_factory=list)
 
 
-def contact_points(pose: Pose, radius: float, step: float, resolution: float) -> np.ndarray:
-    """Points across the robot's front, half a forward ``step`` beyond its radius: a step
-    that bumped met something within that step. Marks nearer than that, inflated by the
-    robot's radius for planning, close in a robot that has bumped a few ways in a tight
-    corner (between a coffee table and an armchair), so that it finds no way out."""
-    ahead = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+def contact_points(pose: Pose, radius: float, step: float, resolution: float,
+                   heading: float | None = None) -> np.ndarray:
+    """Points across the robot's front toward ``heading`` (its yaw by default: the way it
+    tried to move), half the ``step`` it tried beyond its radius: a step that bumped met
+    something within that step. Marks nearer than that, inflated by the robot's radius for
+    planning, close in a robot that has bumped a few ways in a tight corner (between a
+    coffee table and an armchair), so that it finds no way out."""
+    way = pose.yaw if heading is None else heading
+    ahead = np.array([math.cos(way), math.sin(way)])
     side = np.array([-ahead[1], ahead[0]])
     s = np.arange(-0.6 * radius, 0.6 * radius + 1e-9, resolution / 2)
     return pose.xy + ahead * (radius + step / 2) + s[:, None] * side
@@ -68,10 +71,16 @@ class Perception:
         self.panorama: Panorama | None = None
         self.timings = PerceptionTimings()
 
-    def update(self, obs: Observation) -> PerceptionUpdate:
+    def update(self, obs: Observation, tried: tuple[float, float] | None = None
+               ) -> PerceptionUpdate:
         """Fold one observation in. Without a LiDAR and a panorama (the Habitat profile) the
         pinhole RGB-D frame stands in for both (``sysnav.perception.pinhole``); ``scan`` is
-        the scan this step used, for the base autonomy."""
+        the scan this step used, for the base autonomy.
+
+        A bump marks what the robot ran into on the map, where no sensor may see it (glass,
+        a railing, a table top under the LiDAR, or nearer than a depth camera's minimum
+        range): ``tried`` is the move the last command asked for, as a heading in the world
+        and a distance (a discrete body's forward step when not given)."""
         t0 = time.perf_counter()
         self.scan, pano, origin = obs.lidar, obs.panorama, np.array(
             [obs.pose.x, obs.pose.y, obs.pose.z + self.body.lidar_height])
@@ -81,10 +90,11 @@ class Perception:
         if obs.rgbd is not None and pano is None:
             pano = pinhole_panorama(obs.rgbd)
         self.map.update(self.scan, origin, obs.pose.z, footprint_radius=self.body.radius)
-        if obs.bumped and not len(obs.lidar):
-            self.map.mark_contact(contact_points(obs.pose, self.body.radius,
-                                                 self.body.forward_step,
-                                                 self.map.config.resolution))
+        if obs.bumped:
+            heading, step = tried if tried is not None else (obs.pose.yaw,
+                                                              self.body.forward_step)
+            self.map.mark_contact(contact_points(obs.pose, self.body.radius, step,
+                                                 self.map.config.resolution, heading))
         self.scans.append(self.scan)
         self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
         out = PerceptionUpdate()

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysnav.sim.world import World, wall_piece_segments
+from sysnav.sim.world import World, transparent, wall_piece_segments
 
 FLOOR_RGB = (176, 160, 140)
 CEILING_RGB = (235, 235, 230)
@@ -81,6 +81,8 @@ def build_mesh(world: World) -> WorldMesh:
     yaws += [0.0, 0.0]
     owner += [0, 1]
     for k, wall in enumerate(world.walls):
+        if transparent(wall):
+            continue
         tag = len(tags)
         tags.append(f"wall_{k}")
         rgb.append(WALL_RGB)
@@ -91,6 +93,8 @@ def build_mesh(world: World) -> WorldMesh:
             yaws.append(math.atan2(b[1] - a[1], b[0] - a[0]))
             owner.append(tag)
     for obj in world.objects:
+        if transparent(obj):
+            continue
         tag = len(tags)
         tags.append(obj.id)
         rgb.append(COLOUR_RGB.get(obj.color or "", UNKNOWN_RGB))

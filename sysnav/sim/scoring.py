@@ -88,3 +88,44 @@ class EpisodeScorer:
             return d
         win = field[max(r - 3, 0):r + 4, max(c - 3, 0):c + 4]
         return float(win.min()) if win.size else float("inf")
+
+
+FAILURE_KINDS = ("no_target", "never_seen", "seen_not_confirmed", "rejected", "not_reached",
+                 "wrong_object", "error")
+MATCH_DISTANCE = 0.5
+
+
+@dataclass(frozen=True)
+class BeliefObject:
+    """An object as the agent's scene graph held it at the end (plain values, so that the
+    scorer needs nothing of the agent's packages)."""
+
+    category: str
+    center: tuple[float, float, float]
+    rejected: bool
+
+
+def failure_kind(world_objects: dict[str, WorldObject], target_ids: list[str], category: str,
+                 reported: dict[str, set[str]], believed: list[BeliefObject],
+                 stop_reason: str) -> str:
+    """Why an unsuccessful episode failed, from the first thing that went wrong: no target
+    in the world; no target ever reported by the detector under the goal's category; reported
+    but never confirmed as an object node of that category (within ``MATCH_DISTANCE`` of a
+    target's footprint); confirmed but rejected (a constraint, or the close-up look);
+    confirmed and accepted but the robot stopped elsewhere or never got there."""
+    if stop_reason == "error":
+        return "error"
+    targets = [world_objects[t] for t in target_ids if t in world_objects]
+    if not targets:
+        return "no_target"
+    if not any(category in reported.get(t.id, ()) for t in targets):
+        return "never_seen"
+    nodes = [b for b in believed if b.category == category]
+    matched = [b for b in nodes if any(
+        float(footprint_distance(t, np.array([b.center[:2]]))[0]) <= MATCH_DISTANCE
+        for t in targets)]
+    if not matched:
+        return "seen_not_confirmed"
+    if all(b.rejected for b in matched):
+        return "rejected"
+    return "wrong_object" if stop_reason == "wrong_object" else "not_reached"

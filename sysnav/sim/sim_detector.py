@@ -72,7 +72,11 @@ class SimDetector:
                                   dtype=object)
         self._size = np.array([max(objs[t].size) if t in objs else 0.0 for t in mesh.tags])
         self._surface = np.array([t.startswith("wall") or t in objs for t in mesh.tags])
+        self._tags = list(mesh.tags)
         self._n = n
+        # World object id -> the labels it was reported under: the scorer's record of what
+        # the robot was shown (read by the harness only, never by the agent).
+        self.reported: dict[str, set[str]] = {}
 
     def p_detect(self, distance: np.ndarray, size: np.ndarray, pixels: np.ndarray) -> np.ndarray:
         nz = self.noise
@@ -141,6 +145,7 @@ class SimDetector:
                 cat = str(self.rng.choice(alts))
             conf = 0.4 + 0.5 * self.rng.beta(2.5, 2.0)
             conf = conf if nz.ideal else conf * (1.0 - 0.25 * min(d / nz.max_range, 1.0))
+            self.reported.setdefault(self._tags[tag], set()).add(cat)
             dets.append(Detection(cat, float(np.clip(conf, 0.05, 0.99)), mask, image_id))
         if nz.false_positives > 0 and wanted:
             dets += self._false_positives(instance, sorted(wanted), image_id)

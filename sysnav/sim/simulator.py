@@ -81,6 +81,8 @@ class Simulator:
         self.steps = 0
         self.path_length = 0.0
         self.collisions = 0
+        self.first_contact: dict[str, float] | None = None
+        self._touching = False
         self.trajectory: list[tuple[float, float, float, float]] = []
         self._next_panorama = 0.0
         self.odometry = Odometry(self.rng)
@@ -105,6 +107,8 @@ class Simulator:
         self.steps = 0
         self.path_length = 0.0
         self.collisions = 0
+        self.first_contact = None
+        self._touching = False
         p = self.true_pose
         self.trajectory = [(0.0, p.x, p.y, p.yaw)]
         self._next_panorama = 0.0
@@ -127,9 +131,17 @@ class Simulator:
         self.t = round(self.t + dt, 9)
         self.steps += 1
         self.path_length += moved
+        p = self.true_pose
         if bumped:
             self.collisions += 1
-        p = self.true_pose
+            if self.first_contact is None:
+                self.first_contact = {"t": self.t, "x": round(p.x, 2), "y": round(p.y, 2),
+                                      "steps": 0}
+                self._touching = True
+            if self._touching:
+                self.first_contact["steps"] += 1
+        else:
+            self._touching = False
         self.odometry.update(moved, math.remainder(p.yaw - before.yaw, 2 * math.pi))
         self.trajectory.append((self.t, p.x, p.y, p.yaw))
         return self._observe(bumped)

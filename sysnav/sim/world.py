@@ -202,6 +202,13 @@ def wall_pieces(wall: Wall, doors: list[Door]) -> list[tuple[float, float, float
     return pieces
 
 
+def transparent(thing: "Wall | WorldObject") -> bool:
+    """Glass (``"transparent": true`` in its ``extra``): it stops the robot but no ray cast
+    sees it, as a glass door, a French window or a railing escapes a LiDAR and a depth
+    camera."""
+    return bool(thing.extra.get("transparent", False))
+
+
 def wall_piece_segments(wall: Wall, doors: list[Door]
                         ) -> list[tuple[np.ndarray, np.ndarray, float, float]]:
     """Solid wall pieces as centre-line segments (a, b, z_bottom, z_top) in the world.
