@@ -48,7 +48,9 @@ class LookAround:
     at: np.ndarray | None = None
 
 
-Handler = Callable[[Observation, np.ndarray], "tuple[Command | None, Mode]"]
+# A mode's handler: the command for this step, or None to hand the same step to the next
+# mode at once (a target that vanished mid-approach: explore now).
+Handler = Callable[[Observation, np.ndarray], tuple[Command | None, Mode]]
 
 
 class SysNavAgent:
