@@ -42,6 +42,25 @@ def _pin() -> None:
     torch.set_num_threads(1)
 
 
+WARM_UP_S = 6.0
+
+
+def _warm_up(parts, start) -> None:
+    """A few simulated seconds with a throwaway agent first, so that compiled kernels are
+    loaded (or compiled, in a tree whose kernel cache is cold, such as a fresh ``--against``
+    worktree) before anything is timed: the figures are steady-state costs for every tree."""
+    from sysnav.sim.simulator import Simulator
+
+    sim = Simulator(parts.scene, parts.body, seed=0)
+    obs = sim.reset(start)
+    parts.agent.reset(parts.goal)
+    while sim.t < WARM_UP_S:
+        cmd = parts.agent.act(obs)
+        if cmd.stop:
+            break
+        obs = sim.step(cmd)
+
+
 def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]:
     from sysnav.eval.assemble import EvalSettings, assemble
     from sysnav.eval.episodes import EpisodeMaker, demo_episode
@@ -58,10 +77,14 @@ def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]
         ep = EpisodeMaker("wheeled").make([("w", world)], 1, 5, difficulties=("hard",),
                                           kinds=("plain",))[0]
         vocab = "building"
-    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary=vocab), 0)
+    scene = WorldScene(world)
+    settings = EvalSettings(room_vocabulary=vocab)
+    start = Pose(ep.start[0], ep.start[1], 0.0, ep.start[2])
+    _warm_up(assemble(scene, ep, settings, 0), start)
+    parts = assemble(scene, ep, settings, 0)
     sim = Simulator(parts.scene, parts.body, seed=0)
     agent = parts.agent
-    obs = sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
+    obs = sim.reset(start)
     agent.reset(parts.goal)
     t: dict[str, list[float]] = {"pano": [], "pano_step": [], "step": []}
     # Panorama-rate work as DESIGN.md section 8 names it: detection fusion and the scene
@@ -210,6 +233,11 @@ def compare_bench(rev: str, seconds: float = SIM_SECONDS, rounds: int = 2) -> di
         subprocess.run(["git", "-C", str(repo), "worktree", "add", "--detach", str(other), sha],
                        check=True, capture_output=True)
         try:
+            if "WARM_UP_S" not in (other / "sysnav" / "eval" / "bench.py").read_text():
+                # An older tree times its first calls, compiling its kernels into a cold
+                # cache among them: one throwaway run, long enough to reach the first
+                # exploration plans, fills that cache first.
+                _bench_process(other, min(seconds, 10.0))
             for _ in range(rounds):
                 runs["this"].append(_bench_process(here, seconds))
                 runs["against"].append(_bench_process(other, seconds))
