@@ -92,3 +92,22 @@ def test_an_unknown_key_on_the_command_line_exits_2_with_one_line(tmp_path):
     assert res.returncode == 2, res.stderr
     assert len(res.stderr.strip().splitlines()) == 1 and "d_cvr" in res.stderr, res.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_a_hand_edited_run_json_with_a_bad_setting_exits_2_with_one_line(tmp_path):
+    import json
+
+    from sysnav.eval.assemble import EvalSettings
+
+    run = {"format": "sysnav-eval-run/1", "source": "apartment-6", "limit": 1,
+           "settings": dict(EvalSettings().to_dict(), seed="seven")}
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(run))
+    res = run_cli("eval", "--rerun", str(path), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "seed" in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    run["settings"] = dict(EvalSettings().to_dict(), early_stop=False)
+    path.write_text(json.dumps(run))
+    res = run_cli("eval", "--rerun", str(path), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "unknown key 'early_stop'" in res.stderr, res.stderr
+    assert EvalSettings.from_dict(EvalSettings().to_dict()) == EvalSettings()

@@ -55,7 +55,16 @@ class EvalSettings:
         if extra:
             raise SysNavInputError(f"settings: unknown key {extra[0]!r}; expected "
                                    f"{', '.join(sorted(known))}")
-        kw = {k: v for k, v in data.items() if k != "config"}
+        kinds = {"seed": int, "pictures": bool, "vlm_base_url": (str, type(None)),
+                 "vlm_model": (str, type(None))}
+        kw = {}
+        for key, value in data.items():
+            if key == "config":
+                continue
+            want = kinds.get(key, str)
+            if not isinstance(value, want) or (want is int and isinstance(value, bool)):
+                raise SysNavInputError(f"settings: {key} is {value!r}, not a valid value")
+            kw[key] = value
         return EvalSettings(**kw, config=SysNavConfig.from_dict(data.get("config") or {}))
 
 
