@@ -63,8 +63,9 @@ class SysNavConfig:
 
     def changes(self) -> list[str]:
         """The keys that differ from the defaults, as ``KEY=VALUE`` items (``--set`` form)."""
+        defaults = _flat(SysNavConfig().to_dict())
         return [f"{k}={json.dumps(v)}" for k, v in _flat(self.to_dict()).items()
-                if _flat(SysNavConfig().to_dict()).get(k) != v]
+                if defaults.get(k) != v]
 
     def with_overrides(self, items: list[str]) -> "SysNavConfig":
         """``KEY=VALUE`` items applied in turn (``exploration.d_cover=4.5``)."""

@@ -49,7 +49,7 @@ class FrontierExploration:
         cands = self.parts.targets.candidates(self.parts.builder.graph, t)
         if not cands:
             return None
-        node = min(cands, key=lambda o: float(np.linalg.norm(np.asarray(o.center[:2]) - here)))
+        node = self.parts.nearest_first(cands, here)[0]
         return node, f"first detection {node.id} ({node.category})"
 
     def reached(self, waypoint: np.ndarray) -> None:

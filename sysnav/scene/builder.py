@@ -209,7 +209,7 @@ class SceneGraphBuilder:
             node.centroid = (float(cxy[0]), float(cxy[1]))
             rooms[rid] = node
             label_to_id[k] = rid
-        self.graph.mark(*(set(rooms) ^ set(old_ids)), *new)
+        self.graph.mark(*(set(rooms) ^ set(old_ids)))
         self.graph.rooms = rooms
         self._outlines = {rid: v for rid, v in self._outlines.items() if rid in rooms}
         self._index_rooms(seg.labels, coarse, label_to_id)

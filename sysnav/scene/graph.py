@@ -90,7 +90,8 @@ class SceneGraph:
         return self.objects[object_id]
 
     def mark(self, *ids: str) -> None:
-        """Record nodes the builder added, changed or removed."""
+        """Record nodes the builder added or removed (a room re-segmented in place is not
+        recorded: its id, type and state stay)."""
         self._changed.update(ids)
 
     def take_changes(self) -> set[str]:
