@@ -52,7 +52,7 @@ def test_the_partial_panorama_matches_the_panorama_camera_inside_the_view_only()
     sim, obs = _frame(world, pose)
     part = pinhole_panorama(obs.rgbd)
     assert math.isclose(part.fov, math.radians(79.0))
-    cam = PanoramaCamera(sim.scene.caster, PanoramaSpec())
+    cam = PanoramaCamera(sim.scene.mesh, PanoramaSpec())
     z = sim.body.camera_height
     _, depth, tag = cam.capture(np.array([pose.x, pose.y, z]), pose.yaw)
     filled = part.depth > 0

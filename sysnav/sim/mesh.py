@@ -42,6 +42,16 @@ def box_triangles(centers: np.ndarray, sizes: np.ndarray, yaws: np.ndarray) -> n
     return verts[:, _BOX_FACES].reshape(-1, 3, 3)
 
 
+@dataclass(frozen=True)
+class Boxes:
+    """The solids the mesh tessellates, in mesh order (box ``b`` is triangles ``12 b`` to
+    ``12 b + 11``): centres, sizes (length, width, height) and yaws."""
+
+    centers: np.ndarray
+    sizes: np.ndarray
+    yaws: np.ndarray
+
+
 LIGHT = np.array([0.35, 0.25, 0.9]) / np.linalg.norm([0.35, 0.25, 0.9])
 
 
@@ -49,7 +59,8 @@ LIGHT = np.array([0.35, 0.25, 0.9]) / np.linalg.norm([0.35, 0.25, 0.9])
 class WorldMesh:
     """Triangles with their owner tags and pre-lit colours (the last row of ``lit_rgb`` is
     black, for rays that hit nothing: index -1); ``lit_rgba`` packs each colour in a uint32
-    so that a render is one 1-D gather."""
+    so that a render is one 1-D gather; ``triangle_tag`` is ``face_tag`` with -1 appended, so
+    that a hit triangle's tag is one gather too (-1 for none)."""
 
     triangles: np.ndarray
     face_tag: np.ndarray
@@ -57,6 +68,9 @@ class WorldMesh:
     tag_rgb: np.ndarray
     lit_rgb: np.ndarray
     lit_rgba: np.ndarray
+    triangle_tag: np.ndarray
+    boxes: Boxes
+    wall_height: float
 
     @property
     def n_triangles(self) -> int:
@@ -102,7 +116,9 @@ def build_mesh(world: World) -> WorldMesh:
         sizes.append(obj.size)
         yaws.append(obj.yaw)
         owner.append(tag)
-    tris = box_triangles(np.array(centers), np.array(sizes), np.array(yaws))
+    boxes = Boxes(np.array(centers, dtype=float), np.array(sizes, dtype=float),
+                  np.array(yaws, dtype=float))
+    tris = box_triangles(boxes.centers, boxes.sizes, boxes.yaws)
     face_tag = np.repeat(np.asarray(owner, dtype=np.int32), 12)
     tag_rgb = np.asarray(rgb, dtype=np.uint8)
     normal = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
@@ -112,4 +128,5 @@ def build_mesh(world: World) -> WorldMesh:
     lit = np.vstack([lit, np.zeros((1, 3), dtype=np.uint8)])
     rgba = np.concatenate([lit, np.full((len(lit), 1), 255, dtype=np.uint8)], axis=1)
     packed = np.ascontiguousarray(rgba).view(np.uint32).ravel()
-    return WorldMesh(tris.astype(np.float32), face_tag, tags, tag_rgb, lit, packed)
+    return WorldMesh(tris.astype(np.float32), face_tag, tags, tag_rgb, lit, packed,
+                     np.append(face_tag, np.int32(-1)), boxes, float(world.wall_height))

@@ -30,7 +30,6 @@ class RayCaster:
         self._device = _rtc.EmbreeDevice()
         self._scene = _rs.EmbreeScene(self._device)
         _mc.TriangleMesh(self._scene, np.ascontiguousarray(mesh.triangles, dtype=np.float32))
-        self._face_tag = np.append(mesh.face_tag, np.int32(-1))
 
     @staticmethod
     def _origins(origins: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -57,7 +56,7 @@ class RayCaster:
         miss = (tri < 0) | (dist > max_range) | (dist < min_range)
         tri[miss] = -1
         dist[miss] = 0.0
-        return Hits(dist, self._face_tag[tri], tri)
+        return Hits(dist, self.mesh.triangle_tag[tri], tri)
 
     def first_tag(self, origins: np.ndarray, targets: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

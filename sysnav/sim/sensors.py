@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysnav.sim.raycast import Hits, RayCaster
+from sysnav.sim.columns import ColumnRenderer
+from sysnav.sim.mesh import WorldMesh
+from sysnav.sim.raycast import RayCaster
 
 @dataclass(frozen=True)
 class LidarSpec:
@@ -124,53 +126,47 @@ class Lidar:
         return np.asarray(position, dtype=np.float32)[None, :] + dirs[keep] * r[:, None]
 
 
-def shade(caster: RayCaster, hits: Hits) -> np.ndarray:
+def shade(mesh: WorldMesh, triangle: np.ndarray) -> np.ndarray:
     """Flat colours with fixed Lambert shading per triangle: colours stay nameable, and the
     cost per pixel is one table lookup."""
-    packed = np.take(caster.mesh.lit_rgba, hits.triangle)
-    return packed.view(np.uint8).reshape(-1, 4)[:, :3]
+    packed = np.take(mesh.lit_rgba, triangle)
+    return packed.view(np.uint8).reshape(*triangle.shape, 4)[..., :3]
 
 
 class PanoramaCamera:
     """An equirectangular camera: RGB, range depth (0 = no hit) and the instance channel."""
 
-    def __init__(self, caster: RayCaster, spec: PanoramaSpec = PanoramaSpec()) -> None:
-        self.caster = caster
+    def __init__(self, mesh: WorldMesh, spec: PanoramaSpec = PanoramaSpec()) -> None:
+        self.mesh = mesh
         self.spec = spec
         phi, theta = panorama_angles(spec)
-        az, el = np.meshgrid(phi, theta)
-        self._dirs = _unit(az, el).reshape(-1, 3).astype(np.float32)
+        self._renderer = ColumnRenderer(mesh, phi, np.tan(theta), np.ones(spec.width))
 
     def capture(self, position: np.ndarray, yaw: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        dirs = _rotate_z(self._dirs, yaw)
-        hits = self.caster.cast(position, dirs)
-        h, w = self.spec.height, self.spec.width
-        rgb = shade(self.caster, hits).reshape(h, w, 3)
-        return rgb, hits.distance.reshape(h, w), hits.tag.reshape(h, w)
+        dist, tri = self._renderer.render(position, yaw)
+        return shade(self.mesh, tri), dist.astype(np.float32), self.mesh.triangle_tag[tri]
 
 
 class PinholeCamera:
     """A pinhole RGB-D camera looking along the heading; depth is along the optical axis."""
 
-    def __init__(self, caster: RayCaster, spec: PinholeSpec = PinholeSpec()) -> None:
-        self.caster = caster
+    def __init__(self, mesh: WorldMesh, spec: PinholeSpec = PinholeSpec()) -> None:
+        self.mesh = mesh
         self.spec = spec
         f = (spec.width / 2) / math.tan(spec.hfov / 2)
         u = np.arange(spec.width) + 0.5 - spec.width / 2
         v = np.arange(spec.height) + 0.5 - spec.height / 2
-        uu, vv = np.meshgrid(u, v)
-        rays = np.stack([np.full_like(uu, f), -uu, -vv], axis=-1).reshape(-1, 3)
-        self._axial = f / np.linalg.norm(rays, axis=-1)
-        self._dirs = (rays / np.linalg.norm(rays, axis=-1, keepdims=True)).astype(np.float32)
+        # Column u looks along (f, -u) and row v climbs -v per sqrt(f^2 + u^2) across.
+        across = np.hypot(f, u)
+        self._renderer = ColumnRenderer(mesh, np.arctan2(-u, f), -v, 1.0 / across)
+        self._axial = f / np.sqrt(across[None, :] ** 2 + v[:, None] ** 2)
 
     def capture(self, position: np.ndarray, yaw: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s = self.spec
-        dirs = _rotate_z(self._dirs, yaw)
-        hits = self.caster.cast(position, dirs)
-        depth = hits.distance * self._axial
-        valid = (hits.tag >= 0) & (depth >= s.min_depth) & (depth <= s.max_depth)
-        rgb = shade(self.caster, hits).reshape(s.height, s.width, 3)
-        depth = np.where(valid, depth, 0.0).astype(np.float32).reshape(s.height, s.width)
-        return rgb, depth, hits.tag.reshape(s.height, s.width)
+        dist, tri = self._renderer.render(position, yaw)
+        tag = self.mesh.triangle_tag[tri]
+        depth = dist * self._axial
+        valid = (tag >= 0) & (depth >= s.min_depth) & (depth <= s.max_depth)
+        return shade(self.mesh, tri), np.where(valid, depth, 0.0).astype(np.float32), tag

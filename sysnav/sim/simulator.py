@@ -72,9 +72,9 @@ class Simulator:
         self.kin = Kinematics(self.body, self.scene.collision(self.body))
         self.lidar = (Lidar(self.scene.caster, self.config.lidar, self.body.lidar_inverted)
                       if self.config.lidar else None)
-        self.panorama_camera = (PanoramaCamera(self.scene.caster, self.config.panorama)
+        self.panorama_camera = (PanoramaCamera(self.scene.mesh, self.config.panorama)
                                 if self.config.panorama else None)
-        self.rgbd_camera = (PinholeCamera(self.scene.caster, self.config.rgbd)
+        self.rgbd_camera = (PinholeCamera(self.scene.mesh, self.config.rgbd)
                             if self.config.rgbd else None)
         self.rng = np.random.default_rng(seed)
         self.t = 0.0
