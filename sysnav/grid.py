@@ -47,3 +47,19 @@ class GridSpec:
         x = self.origin_x + (np.asarray(col, dtype=float) + 0.5) * self.resolution
         y = self.origin_y + (np.asarray(row, dtype=float) + 0.5) * self.resolution
         return np.stack([x, y], axis=-1)
+
+    def unique_flat(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        """``np.unique(row * cols + col)`` for cells inside the grid, marked in the window
+        they span instead of sorted: the same sorted indices for a fraction of the time when
+        many cells repeat (rays marched through a small disc)."""
+        row, col = np.asarray(row, dtype=np.int64), np.asarray(col, dtype=np.int64)
+        if not row.size:
+            return np.zeros(0, dtype=np.int64)
+        r0, c0 = int(row.min()), int(col.min())
+        h, w = int(row.max()) - r0 + 1, int(col.max()) - c0 + 1
+        mark = np.zeros(h * w, dtype=bool)
+        mark[(row - r0) * w + (col - c0)] = True
+        local = np.flatnonzero(mark)
+        rr, cc = np.divmod(local, w)
+        return (rr + r0) * self.cols + (cc + c0)
+

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from sysnav.perception.projection import project_to_panorama
@@ -60,8 +61,7 @@ class ObjectInstance:
     def set_points(self, points: np.ndarray) -> None:
         """Replace the fused points; the box is the 2nd to 98th percentile (robust to strays)."""
         self.points = points
-        self.lo = np.percentile(points, 2, axis=0)
-        self.hi = np.percentile(points, 98, axis=0)
+        self.lo, self.hi = robust_box(points)
 
     @property
     def category(self) -> str:
@@ -78,6 +78,72 @@ class ObjectInstance:
     def confirmed(self, cfg: FusionConfig) -> bool:
         return self.detections >= cfg.confirm_detections or \
             self.confidence >= cfg.confirm_confidence
+
+
+def robust_box(points: np.ndarray, low: float = 2.0, high: float = 98.0
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``np.percentile(points, low, axis=0)`` and ``high``, bit for bit (linear
+    interpolation in the points' own precision, numpy's order of operations), from one
+    partition of each coordinate: numpy's percentile over the short axis of an N x 3 array
+    costs more than the fusion around it."""
+    a = np.ascontiguousarray(np.asarray(points).T)
+    n = a.shape[1]
+    picks = []
+    for q in (low / 100, high / 100):
+        virtual = (n - 1) * q
+        below = min(int(np.floor(virtual)), n - 1)
+        picks.append((virtual, below, min(below + 1, n - 1)))
+    part = np.partition(a, sorted({k for _, lo, hi in picks for k in (lo, hi)}), axis=1)
+    out = []
+    for virtual, below, above in picks:
+        x, y = part[:, below], part[:, above]
+        t = virtual - below
+        diff = y - x
+        out.append(y - diff * (1 - t) if t >= 0.5 else x + diff * t)
+    return out[0], out[1]
+
+
+@numba.njit(cache=True)
+def points_in_boxes(points: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                    cell: float = 0.5) -> np.ndarray:
+    """How many ``points`` lie in each box, ``lo[b, 0] <= x < hi[b, 0]`` (half open, as a
+    search of the points sorted by x has it) and ``lo <= y, z <= hi``: each point is tested
+    against the boxes registered in its cell of a coarse grid, not against every box."""
+    n_box = lo.shape[0]
+    counts = np.zeros(n_box, np.int64)
+    if n_box == 0:
+        return counts
+    x0, y0 = lo[:, 0].min(), lo[:, 1].min()
+    cols = int((hi[:, 0].max() - x0) / cell) + 1
+    rows = int((hi[:, 1].max() - y0) / cell) + 1
+    start = np.zeros(rows * cols + 1, np.int64)
+    for b in range(n_box):
+        for r in range(int((lo[b, 1] - y0) / cell), int((hi[b, 1] - y0) / cell) + 1):
+            for c in range(int((lo[b, 0] - x0) / cell), int((hi[b, 0] - x0) / cell) + 1):
+                start[r * cols + c + 1] += 1
+    for k in range(rows * cols):
+        start[k + 1] += start[k]
+    fill = start.copy()
+    member = np.empty(start[-1], np.int64)
+    for b in range(n_box):
+        for r in range(int((lo[b, 1] - y0) / cell), int((hi[b, 1] - y0) / cell) + 1):
+            for c in range(int((lo[b, 0] - x0) / cell), int((hi[b, 0] - x0) / cell) + 1):
+                member[fill[r * cols + c]] = b
+                fill[r * cols + c] += 1
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        if x < x0 or y < y0:
+            continue
+        c, r = int((x - x0) / cell), int((y - y0) / cell)
+        if c >= cols or r >= rows:
+            continue
+        k = r * cols + c
+        for j in range(start[k], start[k + 1]):
+            b = member[j]
+            if lo[b, 0] <= x < hi[b, 0] and lo[b, 1] <= y <= hi[b, 1] and \
+                    lo[b, 2] <= z <= hi[b, 2]:
+                counts[b] += 1
+    return counts
 
 
 def _voxel_down(points: np.ndarray, voxel: float, cap: int) -> np.ndarray:
@@ -154,7 +220,7 @@ class InstanceFusion:
             pts = clean_points(pts, ranges, cfg.range_gap, cfg.min_points)
             if len(pts) < cfg.min_points:
                 continue
-            lo, hi = np.percentile(pts, 2, axis=0), np.percentile(pts, 98, axis=0)
+            lo, hi = robust_box(pts)
             target = self._match(det.category, lo, hi)
             pixels = len(flat[k])
             if target is None:
@@ -207,14 +273,11 @@ class InstanceFusion:
         if not todo:
             return dropped
         near = points[rng <= cfg.check_range]
-        near = near[np.argsort(near[:, 0])]
-        xs = near[:, 0]
-        for inst in todo:
-            lo, hi = inst.lo - 0.05, inst.hi + 0.05
-            a, b = np.searchsorted(xs, [lo[0], hi[0]])
-            cand = near[a:b]
-            inside = np.all((cand[:, 1:] >= lo[1:]) & (cand[:, 1:] <= hi[1:]), axis=1)
-            if inside.sum() < 2 * cfg.min_points:
+        lo = np.array([i.lo for i in todo]) - 0.05
+        hi = np.array([i.hi for i in todo]) + 0.05
+        counts = points_in_boxes(np.ascontiguousarray(near, dtype=np.float64), lo, hi)
+        for inst, count in zip(todo, counts):
+            if count < 2 * cfg.min_points:
                 continue
             inst.misses += 1
             if inst.misses >= cfg.drop_misses and inst.misses > inst.detections:

@@ -68,7 +68,7 @@ def coverage_cells(g: GridSpec, occupied: np.ndarray, xy: tuple[float, float], d
     first = np.roll(blocked_before, 1, axis=1)
     first[:, 0] = False
     seen = ~first & inside
-    return np.unique(r[seen] * g.cols + c[seen])
+    return g.unique_flat(r[seen], c[seen])
 
 
 def realign(mask_idx: np.ndarray, old: GridSpec, new: GridSpec) -> np.ndarray:

@@ -118,10 +118,11 @@ class SimDetector:
             raise ValueError("the simulated detector needs the instance channel and depth")
         nz = self.noise
         wanted = {category(p) for p in prompts}
-        flat = instance.ravel()
-        valid = flat >= 0
-        counts = np.bincount(flat[valid], minlength=self._n)
-        dsum = np.bincount(flat[valid], weights=depth.ravel()[valid], minlength=self._n)
+        # Bin 0 collects the pixels that show nothing (instance -1); the other bins add up
+        # in pixel order as they would without them.
+        shifted = instance.ravel() + 1
+        counts = np.bincount(shifted, minlength=self._n + 1)[1:]
+        dsum = np.bincount(shifted, weights=depth.ravel(), minlength=self._n + 1)[1:]
         tags = np.flatnonzero(counts)
         cats = self._category[tags]
         keep = np.array([c in wanted and c != "" for c in cats], dtype=bool)

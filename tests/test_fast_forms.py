@@ -1,0 +1,57 @@
+"""Each fast form of a hot-path computation against the numpy form it replaces, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysnav.grid import GridSpec
+from sysnav.perception.instances import points_in_boxes, robust_box
+
+
+def test_robust_box_is_numpys_2nd_and_98th_percentile_bit_for_bit():
+    rng = np.random.default_rng(0)
+    for n in [*range(1, 40), 99, 100, 101, 1000, 2999, 3000]:
+        for rep in range(6):
+            pts = rng.standard_normal((n, 3)) * rng.uniform(0.01, 10) + rng.uniform(-50, 50, 3)
+            if rep % 2:
+                pts = np.round(pts, 1).astype(np.float32)
+            lo, hi = robust_box(pts)
+            assert np.array_equal(lo, np.percentile(pts, 2, axis=0))
+            assert np.array_equal(hi, np.percentile(pts, 98, axis=0))
+
+
+def _sorted_search_counts(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[int]:
+    near = points[np.argsort(points[:, 0])]
+    xs = near[:, 0]
+    out = []
+    for low, high in zip(lo, hi):
+        a, b = np.searchsorted(xs, [low[0], high[0]])
+        cand = near[a:b]
+        out.append(int(np.all((cand[:, 1:] >= low[1:]) & (cand[:, 1:] <= high[1:]),
+                              axis=1).sum()))
+    return out
+
+
+def test_points_in_boxes_counts_as_a_search_over_sorted_points():
+    rng = np.random.default_rng(1)
+    for t in range(60):
+        pts = rng.uniform(-3, 10, (int(rng.integers(1, 4000)), 3)).astype(np.float32)
+        lo = rng.uniform(-4, 9, (int(rng.integers(1, 30)), 3))
+        hi = lo + rng.uniform(0.01, 3, lo.shape)
+        if t % 2:
+            # Points on box faces: the x range is half open, y and z closed.
+            pts = np.round(pts, 1).astype(np.float32)
+            lo = np.round(lo, 1).astype(np.float32).astype(float)
+            hi = np.round(hi, 1).astype(np.float32).astype(float)
+        got = points_in_boxes(np.ascontiguousarray(pts, dtype=np.float64), lo, hi)
+        assert list(got) == _sorted_search_counts(pts, lo, hi)
+    assert len(points_in_boxes(np.zeros((5, 3)), np.zeros((0, 3)), np.zeros((0, 3)))) == 0
+
+
+def test_unique_flat_is_numpys_unique_of_flat_indices():
+    g = GridSpec(0.0, 0.0, 0.1, 300, 400)
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        r = rng.integers(0, 300, int(rng.integers(0, 5000))) // int(rng.integers(1, 20))
+        c = rng.integers(0, 400, len(r))
+        assert np.array_equal(g.unique_flat(r, c), np.unique(r * g.cols + c))
