@@ -19,13 +19,16 @@ class Result:
     stderr: str
 
 
-def run_cli(*args: str, cwd: str | Path | None = None) -> Result:
+def run_cli(*args: str, cwd: str | Path | None = None,
+            env_vars: dict[str, str] | None = None) -> Result:
+    """``env_vars`` are set for the call (the VLM key is empty unless given there)."""
     from sysnav.cli.main import main
 
     out, err = io.StringIO(), io.StringIO()
     env = dict(os.environ)
     os.environ["HF_HUB_OFFLINE"] = "1"
     os.environ["SYSNAV_VLM_API_KEY"] = ""
+    os.environ.update(env_vars or {})
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
                 contextlib.chdir(cwd or os.getcwd()):

@@ -31,7 +31,8 @@ RUN_FORMAT = "sysnav-eval-run/1"
 def register(sub: argparse._SubParsersAction) -> None:
     from sysnav.agents.registry import AGENTS
     from sysnav.embodiments import EMBODIMENTS
-    from sysnav.eval.assemble import DETECTOR_PRESETS, REASONERS
+    from sysnav.cli.reasoner_args import add_reasoner_options
+    from sysnav.eval.assemble import DETECTOR_PRESETS
     from sysnav.eval.suites import SUITES
 
     p = sub.add_parser("eval", help="evaluate an agent over an episodes file or a suite")
@@ -42,7 +43,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="the episodes, settings and config of an earlier run's run.json "
                           "(options given here, such as --limit, --workers, --out, apply)")
     p.add_argument("--agent", default=None, choices=list(AGENTS), help="default: sysnav")
-    p.add_argument("--reasoner", default=None, choices=list(REASONERS), help="default: prior")
     p.add_argument("--detector", default=None, choices=list(DETECTOR_PRESETS),
                    help="default: realistic")
     p.add_argument("--embodiment", default=None, choices=list(EMBODIMENTS),
@@ -63,8 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="wall-clock seconds before an episode's worker is killed")
     p.add_argument("--no-pictures", action="store_true",
                    help="do not draw failed episodes for the report")
-    p.add_argument("--vlm-base-url", default=None)
-    p.add_argument("--vlm-model", default=None)
+    add_reasoner_options(p, None)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(handler=_eval)
 
@@ -175,6 +174,7 @@ def _settings(args: argparse.Namespace, base, body: str, vocabulary: str):
     """The settings from the options given, on top of ``base`` (the defaults, or the run
     being re-run), the suite's body and room vocabulary filling what is not given."""
     from dataclasses import replace
+    from sysnav.cli.reasoner_args import reasoner_settings
 
     def pick(given, default):
         return default if given is None else given
@@ -183,21 +183,39 @@ def _settings(args: argparse.Namespace, base, body: str, vocabulary: str):
     if args.no_early_stop:
         config = config.with_overrides(["room_policy.early_stop=false"])
     return replace(base, agent=pick(args.agent, base.agent),
-                   reasoner=pick(args.reasoner, base.reasoner),
                    detector=pick(args.detector, base.detector),
                    embodiment=pick(args.embodiment, body),
                    room_vocabulary=pick(args.room_vocabulary, vocabulary),
                    seed=pick(args.seed, base.seed),
                    pictures=base.pictures and not args.no_pictures,
-                   vlm_base_url=pick(args.vlm_base_url, base.vlm_base_url),
-                   vlm_model=pick(args.vlm_model, base.vlm_model),
-                   config=config.with_overrides(args.set))
+                   config=config.with_overrides(args.set), **reasoner_settings(args, base))
+
+
+def _add_latency(summary: dict[str, Any], results: list[dict[str, Any]], out: Path) -> None:
+    """Decision latencies per agent from the episodes' transcripts (wall-clock figures stay
+    out of the result lines)."""
+    from sysnav.eval.metrics import latency_summary
+    from sysnav.reasoning.transcript import read_transcript
+
+    per_agent: dict[str, list[float]] = {}
+    for r in results:
+        path = out / "transcripts" / f"{r['id']}.jsonl"
+        try:
+            _, rows = read_transcript(path)
+        except ValueError:
+            continue
+        per_agent.setdefault(str(r.get("agent")), []).extend(
+            float(row.get("latency_ms") or 0.0) for row in rows)
+    summary["reasoner_latency_ms"] = latency_summary(
+        [x for xs in per_agent.values() for x in xs])
+    for agent, group in summary.get("by_agent", {}).items():
+        group["reasoner_latency_ms"] = latency_summary(per_agent.get(agent, []))
 
 
 def _eval(args: argparse.Namespace) -> int:
     from sysnav.eval.episodes import load_episodes
     from sysnav.eval.executors import make_executor
-    from sysnav.eval.assemble import EvalSettings
+    from sysnav.eval.assemble import EvalSettings, check_reasoner_settings
     from sysnav.eval.job import EvalJob
     from sysnav.eval.metrics import summarise
     from sysnav.eval.report import write_report
@@ -234,12 +252,7 @@ def _eval(args: argparse.Namespace) -> int:
     if limit:
         episodes = episodes[:limit]
     out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{settings.agent}")
-    if settings.reasoner == "vlm":
-        from sysnav.reasoning.vlm import VLMConfig
-        try:
-            VLMConfig.from_env(settings.vlm_base_url, settings.vlm_model)
-        except ValueError as exc:
-            raise SysNavInputError(str(exc)) from None
+    check_reasoner_settings(settings)
     out.mkdir(parents=True, exist_ok=True)
     _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
                                   "episodes_file": str(Path(path).resolve()),
@@ -296,6 +309,7 @@ def _eval(args: argparse.Namespace) -> int:
     # write and its bookkeeping, and the summary must count what is on disk.
     results = [r for r in read_results(log.path) if r["id"] in ids]
     summary = summarise(results)
+    _add_latency(summary, results, out)
     summary["source"] = source
     summary["complete"] = len(results) == len(episodes)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")

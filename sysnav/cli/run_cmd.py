@@ -32,18 +32,17 @@ def _start(text: str) -> tuple[float, float, float]:
 def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
     from sysnav.agents.registry import AGENTS
     from sysnav.embodiments import EMBODIMENTS
-    from sysnav.eval.assemble import DETECTOR_PRESETS, REASONERS
+    from sysnav.cli.reasoner_args import add_reasoner_options
+    from sysnav.eval.assemble import DETECTOR_PRESETS
     p.add_argument("--agent", default="sysnav", choices=list(AGENTS),
                    help="the mid level: SysNav's rooms or a frontier baseline")
     p.add_argument("--embodiment", default="wheeled", choices=list(EMBODIMENTS),
                    help="habitat: the Habitat profile (discrete actions, pinhole RGB-D alone)")
-    p.add_argument("--reasoner", default="prior", choices=list(REASONERS))
     p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a config value, e.g. exploration.d_cover=4.5 (repeatable)")
-    p.add_argument("--vlm-base-url", default=None)
-    p.add_argument("--vlm-model", default=None)
+    add_reasoner_options(p, "prior")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--room-vocabulary", choices=["home", "building", "any"],
@@ -69,17 +68,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 def settings_from(args: argparse.Namespace):
     """The ``EvalSettings`` the options name (the config tree with ``--set`` applied)."""
     from sysnav.agents.config import SysNavConfig
+    from sysnav.cli.reasoner_args import reasoner_settings
     from sysnav.eval.assemble import EvalSettings
 
     config = SysNavConfig().with_overrides(
         (["room_policy.early_stop=false"] if args.no_early_stop else []) + list(args.set))
-    return EvalSettings(args.agent, args.reasoner, args.detector, args.embodiment,
-                        args.room_vocabulary, args.seed, True, args.vlm_base_url,
-                        args.vlm_model, config)
+    return EvalSettings(args.agent, detector=args.detector, embodiment=args.embodiment,
+                        room_vocabulary=args.room_vocabulary, seed=args.seed, config=config,
+                        **reasoner_settings(args, EvalSettings()))
 
 
 def execute(args, world, episode, out: Path) -> int:
     from sysnav.eval.assemble import assemble
+    from sysnav.eval.report import reasoner_timeline
     from sysnav.eval.runner import run_episode
     from sysnav.sim.simulator import WorldScene
     from sysnav.viz.episode import render_episode
@@ -103,7 +104,9 @@ def execute(args, world, episode, out: Path) -> int:
         print(f"goal {episode.goal!r} -> {goal.category}"
               f"{''.join(f', {c.kind} {c.value}' for c in goal.constraints)}; "
               f"{len(world.rooms)} rooms, start {episode.start}, agent {settings.agent}")
-    run = run_episode(parts, episode, seed=args.seed, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    run = run_episode(parts, episode, seed=args.seed, progress=progress,
+                      transcript=out / "reasoner.jsonl")
     if not args.quiet:
         sys.stderr.write("\n")
     res = run.result.to_dict()
@@ -131,6 +134,10 @@ def execute(args, world, episode, out: Path) -> int:
           f"time={res['time_s']:.1f} s path={res['path_length_m']:.1f} m "
           f"(shortest {res['shortest_path_m']}) reasoner calls={res['reasoner_calls']} "
           f"collisions={res['collisions']} wall={time.perf_counter() - t0:.1f} s -> {out}/")
+    timeline = reasoner_timeline(out / "reasoner.jsonl")
+    if timeline and not args.quiet:
+        print("reasoner decisions (time, question, answer; all in reasoner.jsonl):")
+        print("\n".join(f"  {line}" for line in timeline))
     if res["stop_reason"] == "error":
         print(f"episode failed: {res.get('error')}", file=sys.stderr)
         return 1

@@ -8,6 +8,7 @@ included), so a setting means the same wherever it is given.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from sysnav.agents.config import SysNavConfig
@@ -21,7 +22,29 @@ from sysnav.reasoning.protocol import Reasoner
 from sysnav.sim.simulator import WorldScene
 from sysnav.types import Goal
 
-REASONERS = ("prior", "vlm", "oracle")
+REASONERS = ("prior", "vlm", "oracle", "replay:PATH")
+
+
+def check_reasoner(text: str) -> str:
+    """A reasoner name as ``--reasoner`` takes it: one of ``REASONERS``, the last with a
+    transcript (or a folder of them) for PATH."""
+    if text in REASONERS[:3] or (text.startswith("replay:") and len(text) > len("replay:")):
+        return text
+    raise SysNavInputError(f"unknown reasoner {text!r}; choose from {', '.join(REASONERS)}")
+
+
+def transcript_for(path: str, episode_id: str) -> Path:
+    """The transcript a replay reads for an episode: ``path`` itself when it is a file, else
+    the episode's transcript in the folder (an eval's ``transcripts/``, or a run's
+    ``reasoner.jsonl``)."""
+    p = Path(path)
+    if p.is_file():
+        return p
+    for candidate in (p / f"{episode_id}.jsonl", p / "transcripts" / f"{episode_id}.jsonl",
+                      p / "reasoner.jsonl"):
+        if candidate.is_file():
+            return candidate
+    raise SysNavInputError(f"replay: no transcript for episode {episode_id} in {path}")
 DETECTOR_PRESETS = ("ideal", "realistic", "hard")
 
 
@@ -38,6 +61,11 @@ class EvalSettings:
     pictures: bool = True
     vlm_base_url: str | None = None
     vlm_model: str | None = None
+    vlm_max_tokens: int | None = None
+    vlm_max_cost: float | None = None
+    vlm_price_in: float = 0.0
+    vlm_price_out: float = 0.0
+    replay_missing: str = "error"
     config: SysNavConfig = field(default_factory=SysNavConfig)
 
     def to_dict(self) -> dict[str, Any]:
@@ -56,37 +84,67 @@ class EvalSettings:
             raise SysNavInputError(f"settings: unknown key {extra[0]!r}; expected "
                                    f"{', '.join(sorted(known))}")
         kinds = {"seed": int, "pictures": bool, "vlm_base_url": (str, type(None)),
-                 "vlm_model": (str, type(None))}
+                 "vlm_model": (str, type(None)), "vlm_max_tokens": (int, type(None)),
+                 "vlm_max_cost": (int, float, type(None)), "vlm_price_in": (int, float),
+                 "vlm_price_out": (int, float)}
         kw = {}
         for key, value in data.items():
             if key == "config":
                 continue
             want = kinds.get(key, str)
-            if not isinstance(value, want) or (want is int and isinstance(value, bool)):
+            if not isinstance(value, want) or (isinstance(value, bool) and want is not bool):
                 raise SysNavInputError(f"settings: {key} is {value!r}, not a valid value")
             kw[key] = value
         return EvalSettings(**kw, config=SysNavConfig.from_dict(data.get("config") or {}))
 
 
-def make_reasoner(name: str, vocabulary: str, world, target_ids: list[str],
-                  vlm_base_url: str | None = None, vlm_model: str | None = None) -> Reasoner:
-    """The reasoner by name; ``oracle`` reads world truth and exists for ablations only."""
+def vlm_config(settings: EvalSettings):
+    """The VLM client's configuration: endpoint, model and budgets (an input error when the
+    endpoint or model is missing)."""
+    from sysnav.reasoning.vlm import VLMConfig
+
+    try:
+        return VLMConfig.from_env(settings.vlm_base_url, settings.vlm_model,
+                                  max_tokens_per_episode=settings.vlm_max_tokens,
+                                  max_cost_per_episode=settings.vlm_max_cost,
+                                  price_in_per_mtok=float(settings.vlm_price_in),
+                                  price_out_per_mtok=float(settings.vlm_price_out))
+    except ValueError as exc:
+        raise SysNavInputError(str(exc)) from None
+
+
+def check_reasoner_settings(settings: EvalSettings) -> None:
+    """What can be checked before any episode runs: a VLM's endpoint and model, a replay's
+    transcripts being there."""
+    name = check_reasoner(settings.reasoner)
+    if name == "vlm":
+        vlm_config(settings)
+    if name.startswith("replay:") and not Path(name[len("replay:"):]).exists():
+        raise SysNavInputError(f"replay: no transcript or folder {name[len('replay:'):]}")
+
+
+def make_reasoner(settings: EvalSettings, world, target_ids: list[str],
+                  episode_id: str = "") -> Reasoner:
+    """The reasoner the settings name; ``oracle`` reads world truth and exists for
+    ablations only; ``replay:PATH`` answers from the episode's transcript."""
     from sysnav.reasoning.embedding import shared_encoder
     from sysnav.reasoning.prior import PriorReasoner
 
+    name = check_reasoner(settings.reasoner)
     if name == "oracle":
         from sysnav.eval.oracle import OracleReasoner
         return OracleReasoner(world, target_ids)
-    prior = PriorReasoner(shared_encoder(), rooms=vocabulary)
+    prior = PriorReasoner(shared_encoder(), rooms=settings.room_vocabulary)
     if name == "vlm":
-        from sysnav.reasoning.vlm import VLMConfig, VLMReasoner
+        from sysnav.reasoning.vlm import VLMReasoner
+        return VLMReasoner(vlm_config(settings), prior)
+    if name.startswith("replay:"):
+        from sysnav.reasoning.transcript import ReplayReasoner
+        path = transcript_for(name[len("replay:"):], episode_id)
         try:
-            cfg = VLMConfig.from_env(vlm_base_url, vlm_model)
+            return ReplayReasoner(path, prior, settings.replay_missing)
         except ValueError as exc:
             raise SysNavInputError(str(exc)) from None
-        return VLMReasoner(cfg, prior)
-    if name != "prior":
-        raise SysNavInputError(f"unknown reasoner {name!r}; choose from {', '.join(REASONERS)}")
     return prior
 
 
@@ -114,8 +172,7 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
                                f"{', '.join(DETECTOR_PRESETS)}")
     body = get_embodiment(settings.embodiment)
     goal = GoalParser(shared_encoder()).parse(episode.goal)
-    reasoner = make_reasoner(settings.reasoner, settings.room_vocabulary, scene.world,
-                             episode.target_ids, settings.vlm_base_url, settings.vlm_model)
+    reasoner = make_reasoner(settings, scene.world, episode.target_ids, episode.id)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
     return Assembled(scene, body, goal, agent, reasoner, detector)

@@ -63,7 +63,9 @@ def run_job(job: EvalJob) -> dict[str, Any]:
         from sysnav.eval.runner import goal_kind, run_episode
 
         parts = assemble(_scene(job.world_json), ep, st, job.seed)
-        run = run_episode(parts, ep, seed=job.seed)
+        transcript = (Path(job.out_dir) / "transcripts" / f"{ep.id}.jsonl"
+                      if job.out_dir else None)
+        run = run_episode(parts, ep, seed=job.seed, transcript=transcript)
         result = run.result
         result.category = parts.goal.category
         result.goal_kind = goal_kind(parts.goal)

@@ -34,11 +34,21 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     def mean(key: str, rs: list[dict[str, Any]]) -> float | None:
         return round(sum(float(r.get(key) or 0.0) for r in rs) / len(rs), 4) if rs else None
 
+    kinds: dict[str, int] = {}
+    for r in results:
+        for k, v in (r.get("reasoner_calls_by_kind") or {}).items():
+            kinds[k] = kinds.get(k, 0) + int(v)
     return {"episodes": n, "successes": len(ok),
             "SR": round(len(ok) / n, 4) if n else None, "SPL": mean("spl", results),
             "SPT": mean("spt", results), "AT": mean("time_s", ok),
             "reasoner_calls_per_episode": mean("reasoner_calls", results),
             "reasoner_fallbacks": sum(int(r.get("reasoner_fallbacks") or 0) for r in results),
+            "reasoner_calls_by_kind": {k: round(v / n, 2) for k, v in sorted(kinds.items())}
+            if n else {},
+            "reasoner_tokens_in": sum(int(r.get("reasoner_tokens_in") or 0) for r in results),
+            "reasoner_tokens_out": sum(int(r.get("reasoner_tokens_out") or 0) for r in results),
+            "reasoner_cost": round(sum(float(r.get("reasoner_cost") or 0.0) for r in results), 6),
+            "reasoner_budget_spent": sum(1 for r in results if r.get("reasoner_budget_spent")),
             "collisions": sum(int(r.get("collisions") or 0) for r in results),
             "stop_reasons": dict(sorted(stops.items())),
             "failures": dict(sorted(failures.items()))}
@@ -55,5 +65,16 @@ def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
 
     agents = sorted({str(r.get("agent")) for r in results})
     return {"format": "sysnav-summary/1", "agents": agents, **aggregate(results),
-            "by_difficulty": by("difficulty"), "by_category": by("category"),
-            "by_goal_kind": by("goal_kind")}
+            "by_agent": by("agent"), "by_difficulty": by("difficulty"),
+            "by_category": by("category"), "by_goal_kind": by("goal_kind")}
+
+
+def latency_summary(latencies_ms: list[float]) -> dict[str, float | int | None]:
+    """Mean and 95th percentile of the reasoner's decision latencies (wall-clock, so kept
+    out of the result lines and read from the transcripts)."""
+    if not latencies_ms:
+        return {"mean": None, "p95": None, "n": 0}
+    xs = sorted(latencies_ms)
+    return {"mean": round(sum(xs) / len(xs), 2),
+            "p95": round(xs[min(len(xs) - 1, int(round(0.95 * (len(xs) - 1))))], 2),
+            "n": len(xs)}

@@ -15,9 +15,11 @@ import shapely
 from shapely.geometry import Polygon
 
 from sysnav.eval.episodes import objects_near
-from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
-                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
-                                       RoomType)
+from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, EarlyStop, ObjectInfo,
+                                       RelationVerdict, RoomChoice, RoomInfo, RoomType,
+                                       attribute_question, early_stop_question,
+                                       relation_question, room_category_question,
+                                       room_query_question)
 from sysnav.sim.world import World
 from sysnav.types import Goal
 
@@ -33,10 +35,6 @@ class OracleReasoner:
 
     def reset(self, goal: Goal) -> None:
         self.log.clear()
-
-    def _record(self, kind: str, context: dict, answer: dict, t0: float) -> None:
-        self.log.add(DecisionRecord(kind, context, answer, (time.perf_counter() - t0) * 1000,
-                                    self.name))
 
     def world_room(self, room: RoomInfo) -> str | None:
         if room.polygon is not None and len(room.polygon) >= 3:
@@ -75,14 +73,17 @@ class OracleReasoner:
         rid = self.world_room(room)
         rtype = self.world.room_by_id()[rid].type if rid else "unknown"
         ans = RoomType(rtype, 1.0 if rid else 0.0)
-        self._record("room_category", {"room": room.id}, {"type": rtype}, t0)
+        self.log.record("room_category", self.name, room_category_question(room),
+                        {"room": room.id}, {"type": rtype}, ans, t0)
         return ans
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
         t0 = time.perf_counter()
         switch = self._holds_target(new) and not self._holds_target(current)
-        self._record("early_stop", {"current": current.id, "new": new.id}, {"switch": switch}, t0)
-        return EarlyStop(switch, "truth")
+        ans = EarlyStop(switch, "truth")
+        self.log.record("early_stop", self.name, early_stop_question(current, new, goal),
+                        {"current": current.id, "new": new.id}, {"switch": switch}, ans, t0)
+        return ans
 
     def room_query(self, candidates: list[RoomInfo], goal: Goal,
                    trajectory: np.ndarray | None = None) -> RoomChoice:
@@ -90,9 +91,11 @@ class OracleReasoner:
         holding = [r for r in candidates if self._holds_target(r)]
         pool = holding or candidates
         best = min(pool, key=lambda r: (r.distance, r.id))
-        self._record("room_query", {"candidates": [r.id for r in candidates]},
-                     {"room_id": best.id}, t0)
-        return RoomChoice(best.id, "truth")
+        ans = RoomChoice(best.id, "truth")
+        self.log.record("room_query", self.name, room_query_question(candidates, goal),
+                        {"candidates": [r.id for r in candidates]}, {"room_id": best.id}, ans,
+                        t0)
+        return ans
 
     def _match(self, obj: ObjectInfo):
         same = [o for o in self.world.objects if o.category == obj.category] or self.world.objects
@@ -104,7 +107,8 @@ class OracleReasoner:
         w = self._match(obj)
         value = w.color if attribute in ("color", "colour") else w.attributes.get(attribute)
         ans = AttributeValue(str(value) if value is not None else "unknown", 1.0)
-        self._record("object_attribute", {"object": obj.id}, {"value": ans.value}, t0)
+        self.log.record("object_attribute", self.name, attribute_question(obj, attribute),
+                        {"object": obj.id}, {"value": ans.value}, ans, t0)
         return ans
 
     def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
@@ -117,6 +121,7 @@ class OracleReasoner:
             holds = objects_near(wa, wb)
         else:
             holds = False
-        self._record("relation", {"a": a.id, "b": b.id, "relation": relation}, {"holds": holds},
-                     t0)
-        return RelationVerdict(holds, 1.0)
+        ans = RelationVerdict(holds, 1.0)
+        question = relation_question(a, b, relation)
+        self.log.record("relation", self.name, question, question, {"holds": holds}, ans, t0)
+        return ans

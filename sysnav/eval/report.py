@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 MAX_PICTURES = 24
+MAX_TIMELINES = 10
 
 
 def _fmt(v: Any) -> str:
@@ -30,6 +31,61 @@ def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
         lines.append(f"| {k} | {g['episodes']} | {_fmt(g['SR'])} | {_fmt(g['SPL'])} | "
                      f"{_fmt(g['SPT'])} | {_fmt(g['AT'])} | "
                      f"{_fmt(g['reasoner_calls_per_episode'])} | {fails} |")
+    return lines
+
+
+def _reasoner_table(summary: dict[str, Any]) -> list[str]:
+    lines = ["| agent | calls/ep | by kind (per episode) | fallbacks | budget spent (episodes) | "
+             "tokens in | tokens out | cost | latency mean (ms) | latency p95 (ms) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for agent, g in summary.get("by_agent", {}).items():
+        lat = g.get("reasoner_latency_ms") or {}
+        kinds = ", ".join(f"{k} {v}" for k, v in g.get("reasoner_calls_by_kind", {}).items())
+        lines.append(f"| {agent} | {_fmt(g['reasoner_calls_per_episode'])} | {kinds or '-'} | "
+                     f"{g['reasoner_fallbacks']} | {g.get('reasoner_budget_spent', 0)} | "
+                     f"{g.get('reasoner_tokens_in', 0)} | {g.get('reasoner_tokens_out', 0)} | "
+                     f"{g.get('reasoner_cost', 0.0):.4f} | {_fmt(lat.get('mean'))} | "
+                     f"{_fmt(lat.get('p95'))} |")
+    return lines
+
+
+def decision_line(row: dict[str, Any]) -> str:
+    """One transcript decision as a time-line entry: when, what was asked, what came of it."""
+    d = row.get("decision", {})
+    kind = row.get("kind", "?")
+    if kind == "room_category":
+        what = f"room {row.get('question', {}).get('room', {}).get('id', '?')} is a " \
+               f"{d.get('type')} ({d.get('confidence', 0):.2f})"
+    elif kind == "early_stop":
+        q = row.get("question", {})
+        what = (f"leave {q.get('current', {}).get('id', '?')} for "
+                f"{q.get('new', {}).get('id', '?')}" if d.get("switch") else
+                f"stay in {q.get('current', {}).get('id', '?')}")
+    elif kind == "room_query":
+        what = f"go to {d.get('room_id')}"
+    elif kind == "object_attribute":
+        what = f"{row.get('question', {}).get('object', '?')} is {d.get('value')}"
+    else:
+        q = row.get("question", {})
+        what = (f"{q.get('a', '?')} {q.get('relation', '?')} {q.get('b', '?')}: "
+                f"{'yes' if d.get('holds') else 'no'}")
+    t = row.get("t")
+    when = f"{t:6.1f} s" if isinstance(t, (int, float)) else "     - "
+    extra = f" (fallback: {row.get('error')})" if row.get("fallback") else ""
+    return f"{when}  {kind:16s} {what}{extra}"
+
+
+def reasoner_timeline(path: Path, limit: int = 12) -> list[str]:
+    """The first ``limit`` decisions of an episode's transcript as time-line lines."""
+    from sysnav.reasoning.transcript import read_transcript
+
+    try:
+        _, rows = read_transcript(path)
+    except ValueError:
+        return []
+    lines = [decision_line(r) for r in rows[:limit]]
+    if len(rows) > limit:
+        lines.append(f"... and {len(rows) - limit} more decisions")
     return lines
 
 
@@ -81,7 +137,19 @@ def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any
              "![SR and SPL by difficulty](by_difficulty.png)", "",
              "## By category", "", *_table(summary["by_category"], "category"), "",
              "![SR and SPL by category](by_category.png)", "",
-             "## By goal kind", "", *_table(summary.get("by_goal_kind", {}), "goal kind"), ""]
+             "## By goal kind", "", *_table(summary.get("by_goal_kind", {}), "goal kind"), "",
+             "## Reasoner", "",
+             "Decisions per episode by kind, fallbacks to the prior, episodes in which a call, "
+             "token or cost budget ran out, tokens and cost as the endpoint reported them, and "
+             "latency per decision (from the transcripts in `transcripts/`).", "",
+             *_reasoner_table(summary), ""]
+    timelines = [(r["id"], reasoner_timeline(out / "transcripts" / f"{r['id']}.jsonl"))
+                 for r in sorted(results, key=lambda r: r["id"])[:MAX_TIMELINES]]
+    timelines = [(i, t) for i, t in timelines if t]
+    if timelines:
+        lines += [f"### Reasoner time lines (the first {len(timelines)} episodes)", ""]
+        for ep_id, tl in timelines:
+            lines += [f"`{ep_id}`:", "", "```", *tl, "```", ""]
     failed = sorted((r for r in results if not r.get("success")), key=lambda r: r["id"])
     lines += [f"## Failed episodes ({len(failed)})", "",
               "| id | goal | difficulty | stop reason | failure | time (s) | note |",

@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 import time
 import traceback
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any, Callable
 
 from sysnav.agents.protocol import Agent, AgentArtifacts, StopReason
@@ -18,12 +19,13 @@ from sysnav.control.base_autonomy import NavStatus
 from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode
 from sysnav.eval.metrics import spl, spt
+from sysnav.reasoning.transcript import TranscriptWriter
 from sysnav.sim.scoring import BeliefObject, EpisodeScorer, failure_kind
 from sysnav.sim.simulator import SimConfig, Simulator
 from sysnav.types import Goal, Pose
 
 OPTIONAL = ("failure", "error", "traceback", "category", "goal_kind", "picture", "index",
-            "world")
+            "world", "reasoner_budget_spent")
 
 
 @dataclass
@@ -43,6 +45,11 @@ class EpisodeResult:
     stop_reason: str = "error"
     reasoner_calls: int = 0
     reasoner_fallbacks: int = 0
+    reasoner_calls_by_kind: dict[str, int] = field(default_factory=dict)
+    reasoner_tokens_in: int = 0
+    reasoner_tokens_out: int = 0
+    reasoner_cost: float = 0.0
+    reasoner_budget_spent: dict[str, Any] | None = None
     collisions: int = 0
     wall_time_s: float = 0.0
     steps: int = 0
@@ -94,22 +101,33 @@ class EpisodeRun:
 
 
 def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None = None,
-                seed: int = 0, progress: Callable[[float, AgentArtifacts], None] | None = None
-                ) -> EpisodeRun:
+                seed: int = 0, progress: Callable[[float, AgentArtifacts], None] | None = None,
+                transcript: Path | None = None) -> EpisodeRun:
+    """Run the episode to its end; with ``transcript``, every reasoner decision is written
+    there as it is made (``sysnav.reasoning.transcript``)."""
     t0 = time.perf_counter()
     agent = parts.agent
     res = EpisodeResult(episode.id, agent.name, episode.goal, episode.difficulty)
     sim = None
+    log = parts.reasoner.log
+    writer = None
     try:
+        if transcript is not None:
+            writer = TranscriptWriter(transcript, {
+                "episode": episode.id, "goal": episode.goal, "agent": agent.name,
+                "reasoner": parts.reasoner.name, "world": episode.world})
+            log.sink = writer
         sim = Simulator(parts.scene, parts.body, sim_config, seed)
         scorer = EpisodeScorer(parts.scene, parts.body, episode.target_ids)
         start = Pose(episode.start[0], episode.start[1], 0.0, episode.start[2])
         shortest = scorer.shortest_path(start)
         obs = sim.reset(start)
+        log.t = obs.t
         agent.reset(parts.goal)
         reason = "time_limit"
         next_report = 0.0
         while sim.t < episode.time_limit_s:
+            log.t = obs.t
             cmd = agent.act(obs)
             if cmd.stop:
                 reason = str(agent.artifacts().stop_reason or StopReason.STOPPED)
@@ -136,6 +154,14 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         res.stop_reason = reason
         res.reasoner_calls = art.reasoner_calls
         res.reasoner_fallbacks = art.reasoner_fallbacks
+        res.reasoner_calls_by_kind = dict(sorted(log.by_kind().items()))
+        res.reasoner_tokens_in, res.reasoner_tokens_out = log.tokens()
+        res.reasoner_cost = round(log.cost, 6)
+        spent = next((r for r in log.records if r.fallback and "budget" in (r.error or "")),
+                     None)
+        if spent is not None:
+            res.reasoner_budget_spent = {"t": spent.t, "kind": spent.kind,
+                                         "reason": spent.error}
         res.collisions = sim.collisions
         res.first_contact = sim.first_contact
         res.steps = sim.steps
@@ -145,5 +171,9 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         res.error = f"{type(exc).__name__}: {exc}"
         res.traceback = traceback.format_exc(limit=6)
         res.failure = "error"
+    finally:
+        log.sink = None
+        if writer is not None:
+            writer.close()
     res.wall_time_s = round(time.perf_counter() - t0, 2)
     return EpisodeRun(res, sim, agent)

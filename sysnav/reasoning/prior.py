@@ -20,9 +20,11 @@ import numpy as np
 from sysnav import vocabulary as V
 from sysnav.reasoning.colour import dominant_colour
 from sysnav.reasoning.embedding import TextEncoder, shared_encoder
-from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
-                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
-                                       RoomType)
+from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, EarlyStop, ObjectInfo,
+                                       RelationVerdict, RoomChoice, RoomInfo, RoomType,
+                                       attribute_question, early_stop_question,
+                                       relation_question, room_category_question,
+                                       room_query_question)
 from sysnav.reasoning.relations import relation_holds
 from sysnav.types import Goal
 
@@ -79,10 +81,6 @@ class PriorReasoner:
     def reset(self, goal: Goal) -> None:
         self.log.clear()
 
-    def _record(self, kind: str, context: dict, answer: dict, t0: float) -> None:
-        self.log.add(DecisionRecord(kind, context, answer, (time.perf_counter() - t0) * 1000,
-                                    self.name))
-
     def type_scores(self, categories: list[str]) -> np.ndarray:
         """Calibrated affinity of each room type to the set of object categories seen (each
         category counts once: five chairs say no more about a room than one)."""
@@ -102,8 +100,9 @@ class PriorReasoner:
             p = z / z.sum()
             i = int(np.argmax(s))
             ans = RoomType(self.room_types[i], float(p[i]))
-        self._record("room_category", {"room": room.id, "objects": sorted(set(cats))},
-                     {"type": ans.type, "confidence": round(ans.confidence, 3)}, t0)
+        self.log.record("room_category", self.name, room_category_question(room),
+                        {"room": room.id, "objects": sorted(set(cats))},
+                        {"type": ans.type, "confidence": round(ans.confidence, 3)}, ans, t0)
         return ans
 
     def room_match(self, room_type: str, wanted: str) -> float:
@@ -187,8 +186,9 @@ class PriorReasoner:
         reason = (f"relevance here {here:.2f}, there {there:.2f}" +
                   ("; a candidate is in this room" if has_target else ""))
         ans = EarlyStop(switch, reason)
-        self._record("early_stop", {"current": current.summary(), "new": new.summary(),
-                                    "goal": goal.text}, {"switch": switch, "reason": reason}, t0)
+        question = early_stop_question(current, new, goal)
+        self.log.record("early_stop", self.name, question, question,
+                        {"switch": switch, "reason": reason}, ans, t0)
         return ans
 
     def room_query(self, candidates: list[RoomInfo], goal: Goal,
@@ -201,10 +201,10 @@ class PriorReasoner:
         best = max(candidates, key=lambda r: (scores[r.id], -r.distance, r.id))
         ans = RoomChoice(best.id, f"highest relevance minus distance cost "
                                   f"({scores[best.id]:.2f})", scores)
-        self._record("room_query", {"candidates": [r.summary() for r in candidates],
-                                    "goal": goal.text},
-                     {"room_id": best.id, "scores": {k: round(v, 3) for k, v in scores.items()}},
-                     t0)
+        question = room_query_question(candidates, goal)
+        self.log.record("room_query", self.name, question, question,
+                        {"room_id": best.id,
+                         "scores": {k: round(v, 3) for k, v in scores.items()}}, ans, t0)
         return ans
 
     def object_attribute(self, obj: ObjectInfo, attribute: str) -> AttributeValue:
@@ -222,9 +222,9 @@ class PriorReasoner:
             value = obj.attributes.get(attribute)
             ans = AttributeValue(str(value), 0.5) if value is not None else \
                 AttributeValue("unknown", 0.0)
-        self._record("object_attribute", {"object": obj.id, "category": obj.category,
-                                          "attribute": attribute},
-                     {"value": ans.value, "confidence": round(ans.confidence, 3)}, t0)
+        question = attribute_question(obj, attribute)
+        self.log.record("object_attribute", self.name, question, question,
+                        {"value": ans.value, "confidence": round(ans.confidence, 3)}, ans, t0)
         return ans
 
     def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
@@ -232,7 +232,8 @@ class PriorReasoner:
         t0 = time.perf_counter()
         holds, conf = relation_holds(a, b, relation)
         ans = RelationVerdict(holds, conf)
-        self._record("relation", {"a": a.id, "b": b.id, "relation": relation},
-                     {"holds": holds, "confidence": round(conf, 3)}, t0)
+        question = relation_question(a, b, relation)
+        self.log.record("relation", self.name, question, question,
+                        {"holds": holds, "confidence": round(conf, 3)}, ans, t0)
         return ans
 

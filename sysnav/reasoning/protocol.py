@@ -6,7 +6,9 @@ truth. Every reasoner (prior, VLM, oracle) answers the same five questions.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
@@ -98,8 +100,48 @@ class RelationVerdict:
     confidence: float
 
 
+KINDS = ("room_category", "early_stop", "room_query", "object_attribute", "relation")
+DECISIONS: dict[str, type] = {"room_category": RoomType, "early_stop": EarlyStop,
+                              "room_query": RoomChoice, "object_attribute": AttributeValue,
+                              "relation": RelationVerdict}
+
+
+def decision_from_dict(kind: str, data: dict[str, Any]) -> Any:
+    """The typed decision a transcript line holds (``DecisionRecord.decision``)."""
+    if kind not in DECISIONS:
+        raise ValueError(f"unknown decision kind {kind!r}; expected one of {', '.join(KINDS)}")
+    return DECISIONS[kind](**data)
+
+
+def room_category_question(room: RoomInfo) -> dict[str, Any]:
+    """What identifies a question, whichever reasoner answers it: the replay matches on
+    this (the prompt and context differ from one back-end to another)."""
+    return {"room": room.summary()}
+
+
+def early_stop_question(current: RoomInfo, new: RoomInfo, goal: Goal) -> dict[str, Any]:
+    return {"current": current.summary(), "new": new.summary(), "goal": goal.text}
+
+
+def room_query_question(candidates: list[RoomInfo], goal: Goal) -> dict[str, Any]:
+    return {"candidates": [r.summary() for r in candidates], "goal": goal.text}
+
+
+def attribute_question(obj: ObjectInfo, attribute: str) -> dict[str, Any]:
+    return {"object": obj.id, "category": obj.category, "attribute": attribute}
+
+
+def relation_question(a: ObjectInfo, b: ObjectInfo, relation: str) -> dict[str, Any]:
+    return {"a": a.id, "b": b.id, "relation": relation}
+
+
 @dataclass
 class DecisionRecord:
+    """One decision as it was made. ``question`` identifies it across back-ends; ``context``
+    and ``prompt`` are what this back-end was given, ``answer`` what it returned (parsed),
+    ``raw`` the reply's text; ``decision`` is the typed result the agent got. ``usage`` holds
+    the endpoint's token counts, ``cost`` their price; ``t`` is the simulated time."""
+
     kind: str
     context: dict[str, Any]
     answer: dict[str, Any]
@@ -107,19 +149,43 @@ class DecisionRecord:
     backend: str
     fallback: bool = False
     error: str | None = None
+    question: dict[str, Any] = field(default_factory=dict)
+    decision: dict[str, Any] = field(default_factory=dict)
+    prompt: str | None = None
+    raw: str | None = None
+    usage: dict[str, int] | None = None
+    cost: float = 0.0
+    t: float | None = None
+    replayed: bool = False
+    images: list[np.ndarray] = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "images"}
 
 
 class DecisionLog:
-    """Every decision of an episode, in order; summarised into the result line."""
+    """Every decision of an episode, in order; summarised into the result line. A ``sink``
+    (a transcript writer) receives each record the moment it is added, stamped with ``t``,
+    the simulated time the episode's runner sets before each step."""
 
     def __init__(self) -> None:
         self.records: list[DecisionRecord] = []
+        self.sink: Callable[[DecisionRecord], None] | None = None
+        self.t: float | None = None
 
     def add(self, record: DecisionRecord) -> None:
+        if record.t is None:
+            record.t = self.t
         self.records.append(record)
+        if self.sink is not None:
+            self.sink(record)
+
+    def record(self, kind: str, backend: str, question: dict[str, Any],
+               context: dict[str, Any], answer: dict[str, Any], decision: Any,
+               t0: float) -> None:
+        """A decision made offline (prior, oracle): no prompt, no tokens."""
+        self.add(DecisionRecord(kind, context, answer, (time.perf_counter() - t0) * 1000,
+                                backend, question=question, decision=asdict(decision)))
 
     @property
     def calls(self) -> int:
@@ -128,6 +194,22 @@ class DecisionLog:
     @property
     def fallbacks(self) -> int:
         return sum(r.fallback for r in self.records)
+
+    def by_kind(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for r in self.records:
+            out[r.kind] = out.get(r.kind, 0) + 1
+        return out
+
+    def tokens(self) -> tuple[int, int]:
+        """Prompt and completion tokens over the episode, as the endpoint reported them."""
+        used = [r.usage or {} for r in self.records]
+        return (sum(int(u.get("prompt_tokens", 0)) for u in used),
+                sum(int(u.get("completion_tokens", 0)) for u in used))
+
+    @property
+    def cost(self) -> float:
+        return sum(r.cost for r in self.records)
 
     def clear(self) -> None:
         self.records.clear()

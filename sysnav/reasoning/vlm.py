@@ -21,7 +21,7 @@ import time
 import urllib.error
 import urllib.request
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -30,7 +30,9 @@ from sysnav.jpeg import encode_jpeg
 from sysnav.reasoning.prior import PriorReasoner
 from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
                                        ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
-                                       RoomType)
+                                       RoomType, attribute_question, early_stop_question,
+                                       relation_question, room_category_question,
+                                       room_query_question)
 from sysnav.vocabulary import COLOURS
 from sysnav.types import Goal
 
@@ -55,19 +57,41 @@ class VLMConfig:
     budget_per_episode: int = 40
     cache_size: int = 512
     image_max_side: int = 512
+    max_tokens_per_episode: int | None = None
+    price_in_per_mtok: float = 0.0
+    price_out_per_mtok: float = 0.0
+    max_cost_per_episode: float | None = None
+
+    def price(self, usage: dict[str, int] | None) -> float:
+        """What a reply's tokens cost, at the prices given per million tokens."""
+        if not usage:
+            return 0.0
+        return (int(usage.get("prompt_tokens", 0)) * self.price_in_per_mtok +
+                int(usage.get("completion_tokens", 0)) * self.price_out_per_mtok) / 1e6
 
     @staticmethod
-    def from_env(base_url: str | None = None, model: str | None = None) -> "VLMConfig":
+    def from_env(base_url: str | None = None, model: str | None = None,
+                 **budgets: Any) -> "VLMConfig":
         url = base_url or os.environ.get("SYSNAV_VLM_BASE_URL")
         name = model or os.environ.get("SYSNAV_VLM_MODEL")
         if not url or not name:
             raise ValueError("the VLM reasoner needs a base URL and a model (--vlm-base-url and "
                              "--vlm-model, or SYSNAV_VLM_BASE_URL and SYSNAV_VLM_MODEL)")
-        return VLMConfig(url.rstrip("/"), name)
+        return VLMConfig(url.rstrip("/"), name, **budgets)
 
 
 class VLMError(RuntimeError):
     pass
+
+
+@dataclass
+class Exchange:
+    """One question's round trip: the parsed answer, the reply's text and token counts
+    (``None`` when the answer came from the cache, which costs nothing)."""
+
+    answer: dict[str, Any]
+    raw: str | None = None
+    usage: dict[str, int] | None = None
 
 
 def _schema_check(answer: Any, schema: dict[str, Any]) -> dict[str, Any]:
@@ -119,11 +143,29 @@ class VLMReasoner:
         self._sleep = sleep
         self._cache: OrderedDict[str, dict[str, Any]] = OrderedDict()
         self.calls_made = 0
+        self.tokens_used = 0
+        self.cost_spent = 0.0
 
     def reset(self, goal: Goal) -> None:
         self.log.clear()
         self.fallback.reset(goal)
         self.calls_made = 0
+        self.tokens_used = 0
+        self.cost_spent = 0.0
+
+    def _budget_left(self) -> str | None:
+        """Why no further call may be made this episode, or ``None``."""
+        cfg = self.config
+        if self.calls_made >= cfg.budget_per_episode:
+            return f"call budget of {cfg.budget_per_episode} per episode spent"
+        if cfg.max_tokens_per_episode is not None and \
+                self.tokens_used >= cfg.max_tokens_per_episode:
+            return (f"token budget of {cfg.max_tokens_per_episode} per episode spent "
+                    f"({self.tokens_used} used)")
+        if cfg.max_cost_per_episode is not None and self.cost_spent >= cfg.max_cost_per_episode:
+            return (f"cost budget of {cfg.max_cost_per_episode:g} per episode spent "
+                    f"({self.cost_spent:.4f} used)")
+        return None
 
     def _scrub(self, text: str) -> str:
         return text.replace(self._key, "***") if self._key else text
@@ -137,41 +179,50 @@ class VLMReasoner:
         with self._opener(req, timeout=self.config.timeout_s) as resp:
             return json.loads(resp.read().decode("utf-8"))
 
-    def _ask(self, question: str, context: dict[str, Any], schema: dict[str, Any],
-             images: list[np.ndarray]) -> dict[str, Any]:
-        """One validated answer, from the cache or the endpoint (with retries)."""
+    def _prompt(self, question: str, context: dict[str, Any], schema: dict[str, Any]) -> str:
         fields = {k: (t.__name__ if allowed is None else f"one of {list(allowed)}")
                   for k, (t, allowed) in schema.items()}
-        prompt = (f"{question}\nContext (JSON): {json.dumps(context, sort_keys=True)}\n"
-                  f"Reply with a JSON object with exactly these fields: {json.dumps(fields)}")
+        return (f"{question}\nContext (JSON): {json.dumps(context, sort_keys=True)}\n"
+                f"Reply with a JSON object with exactly these fields: {json.dumps(fields)}")
+
+    def _ask(self, prompt: str, schema: dict[str, Any], images: list[np.ndarray]) -> Exchange:
+        """One validated answer, from the cache or the endpoint (with retries)."""
         content: list[dict[str, Any]] = [{"type": "text", "text": prompt}]
         urls = [encode_image(im, self.config.image_max_side) for im in images]
         content += [{"type": "image_url", "image_url": {"url": u}} for u in urls]
         key = hashlib.sha256((self.config.model + prompt + "".join(urls)).encode()).hexdigest()
         if key in self._cache:
             self._cache.move_to_end(key)
-            return self._cache[key]
-        if self.calls_made >= self.config.budget_per_episode:
-            raise VLMError(f"call budget of {self.config.budget_per_episode} per episode spent")
+            return Exchange(self._cache[key])
+        spent = self._budget_left()
+        if spent:
+            raise VLMError(spent)
         body = json.dumps({"model": self.config.model, "temperature": 0,
                            "response_format": {"type": "json_object"},
                            "messages": [{"role": "system", "content": SYSTEM_PROMPT},
                                         {"role": "user", "content": content}]}).encode()
         last = "no attempt"
         for attempt in range(self.config.retries + 1):
-            if self.calls_made >= self.config.budget_per_episode:
-                raise VLMError(f"call budget of {self.config.budget_per_episode} per episode "
-                               f"spent ({last})")
+            spent = self._budget_left()
+            if spent:
+                raise VLMError(f"{spent} ({last})")
             self.calls_made += 1
             delay = min(self.config.backoff_s * (2 ** attempt), self.config.max_backoff_s)
             try:
                 reply = self._post(body)
+                usage = reply.get("usage") if isinstance(reply, dict) else None
+                usage = {k: int(v) for k, v in usage.items()
+                         if isinstance(v, int) and not isinstance(v, bool)} \
+                    if isinstance(usage, dict) else None
+                self.tokens_used += sum((usage or {}).get(k, 0)
+                                        for k in ("prompt_tokens", "completion_tokens"))
+                self.cost_spent += self.config.price(usage)
                 text = reply["choices"][0]["message"]["content"]
                 answer = _schema_check(json.loads(_strip_fences(text)), schema)
                 self._cache[key] = answer
                 if len(self._cache) > self.config.cache_size:
                     self._cache.popitem(last=False)
-                return answer
+                return Exchange(answer, text, usage)
             except urllib.error.HTTPError as exc:
                 last = f"HTTP {exc.code}"
                 if exc.code != 429 and exc.code < 500:
@@ -181,7 +232,8 @@ class VLMReasoner:
                     delay = min(float(retry_after), self.config.max_backoff_s)
             except (urllib.error.URLError, socket.timeout, TimeoutError, ConnectionError) as exc:
                 last = f"no answer ({type(exc).__name__})"
-            except (KeyError, IndexError, TypeError, json.JSONDecodeError) as exc:
+            except (KeyError, IndexError, TypeError, AttributeError,
+                    json.JSONDecodeError) as exc:
                 last = f"malformed reply ({type(exc).__name__})"
             except VLMError as exc:
                 last = f"invalid answer: {exc}"
@@ -189,22 +241,28 @@ class VLMReasoner:
                 self._sleep(delay)
         raise VLMError(last)
 
-    def _decide(self, kind: str, question: str, context: dict[str, Any], schema: dict[str, Any],
-                images: list[np.ndarray], convert: Callable[[dict[str, Any]], Any],
-                fallback: Callable[[], Any]) -> Any:
+    def _decide(self, kind: str, question: dict[str, Any], text: str, context: dict[str, Any],
+                schema: dict[str, Any], images: list[np.ndarray],
+                convert: Callable[[dict[str, Any]], Any], fallback: Callable[[], Any]) -> Any:
         t0 = time.perf_counter()
+        prompt = self._prompt(text, context, schema)
         try:
-            answer = self._ask(question, context, schema, images)
-            result = convert(answer)
-            self.log.add(DecisionRecord(kind, context, answer,
-                                        (time.perf_counter() - t0) * 1000, self.name))
+            ex = self._ask(prompt, schema, images)
+            result = convert(ex.answer)
+            self.log.add(DecisionRecord(kind, context, ex.answer,
+                                        (time.perf_counter() - t0) * 1000, self.name,
+                                        question=question, decision=asdict(result),
+                                        prompt=prompt, raw=ex.raw, usage=ex.usage,
+                                        cost=self.config.price(ex.usage), images=images))
             return result
         except VLMError as exc:
             result = fallback()
             self.log.add(DecisionRecord(kind, context, {"fallback": type(result).__name__,
                                                         **_as_dict(result)},
                                         (time.perf_counter() - t0) * 1000, self.name,
-                                        fallback=True, error=self._scrub(str(exc))))
+                                        fallback=True, error=self._scrub(str(exc)),
+                                        question=question, decision=asdict(result),
+                                        prompt=prompt, images=images))
             return result
 
     def room_match(self, room_type: str, wanted: str) -> float:
@@ -215,7 +273,8 @@ class VLMReasoner:
     def room_category(self, room: RoomInfo) -> RoomType:
         types = list(self.fallback.room_types)
         return self._decide(
-            "room_category", "What kind of room is this? Use the objects seen in it and the image.",
+            "room_category", room_category_question(room),
+            "What kind of room is this? Use the objects seen in it and the image.",
             {"room": room.summary(), "room_types": types},
             {"type": (str, types), "confidence": (float, None)},
             [room.image] if room.image is not None else [],
@@ -224,9 +283,10 @@ class VLMReasoner:
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
         return self._decide(
-            "early_stop", f"The robot is exploring room {current.id} and has just found room "
-                          f"{new.id}. Should it stop exploring the current room and switch to "
-                          f"the new one to find the goal sooner?",
+            "early_stop", early_stop_question(current, new, goal),
+            f"The robot is exploring room {current.id} and has just found room {new.id}. "
+            f"Should it stop exploring the current room and switch to the new one to find the "
+            f"goal sooner?",
             {"goal": goal.text, "current_room": current.summary(), "new_room": new.summary()},
             {"switch": (bool, None), "reason": (str, None)},
             [im for im in (current.image, new.image) if im is not None],
@@ -238,8 +298,9 @@ class VLMReasoner:
         ids = [r.id for r in candidates]
         traj = [] if trajectory is None else np.round(np.asarray(trajectory)[-20:], 1).tolist()
         return self._decide(
-            "room_query", "The current room is covered and the goal was not found. Which "
-                          "uncovered room is most likely to hold the goal? Weigh distance too.",
+            "room_query", room_query_question(candidates, goal),
+            "The current room is covered and the goal was not found. Which uncovered room is "
+            "most likely to hold the goal? Weigh distance too.",
             {"goal": goal.text, "candidates": [r.summary() for r in candidates],
              "recent_trajectory_xy": traj},
             {"room_id": (str, ids), "reason": (str, None)},
@@ -250,7 +311,8 @@ class VLMReasoner:
     def object_attribute(self, obj: ObjectInfo, attribute: str) -> AttributeValue:
         allowed = list(COLOURS) if attribute in ("color", "colour") else None
         return self._decide(
-            "object_attribute", f"What is the {attribute} of the {obj.category} in the image?",
+            "object_attribute", attribute_question(obj, attribute),
+            f"What is the {attribute} of the {obj.category} in the image?",
             {"object": obj.id, "category": obj.category, "attribute": attribute},
             {"value": (str, allowed), "confidence": (float, None)},
             [obj.image] if obj.image is not None else [],
@@ -260,8 +322,9 @@ class VLMReasoner:
     def relation(self, a: ObjectInfo, b: ObjectInfo, relation: str,
                  images: list[np.ndarray] | None = None) -> RelationVerdict:
         return self._decide(
-            "relation", f"Is the {a.category} ({a.id}) {relation.replace('_', ' ')} the "
-                        f"{b.category} ({b.id})?",
+            "relation", relation_question(a, b, relation),
+            f"Is the {a.category} ({a.id}) {relation.replace('_', ' ')} the {b.category} "
+            f"({b.id})?",
             {"a": {"id": a.id, "category": a.category, "center": list(a.center),
                    "size": list(a.size)},
              "b": {"id": b.id, "category": b.category, "center": list(b.center),
