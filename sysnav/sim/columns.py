@@ -61,6 +61,68 @@ def _slab(pos: float, step: float, half: float, face_minus: int, face_plus: int
     return True, t2, t1, face_plus, face_minus
 
 
+@numba.njit(cache=True, inline="always")
+def _cross(ox: float, oy: float, dx: float, dy: float, centre: np.ndarray, half: np.ndarray,
+           cos_yaw: np.ndarray, sin_yaw: np.ndarray, b: int
+           ) -> tuple[bool, float, float, int, int]:
+    """Where the horizontal ray from (``ox``, ``oy``) along the unit (``dx``, ``dy``) is
+    inside box ``b``'s footprint: entry and exit distances and the side faces crossed there
+    (``False`` when it never is, or only behind the origin)."""
+    rx, ry = ox - centre[b, 0], oy - centre[b, 1]
+    c, s = cos_yaw[b], sin_yaw[b]
+    lx, ly = c * rx + s * ry, -s * rx + c * ry
+    ldx, ldy = c * dx + s * dy, -s * dx + c * dy
+    ok, lo, hi, face_lo, face_hi = _slab(lx, ldx, half[b, 0], _XMINUS, _XPLUS)
+    if not ok:
+        return False, 0.0, 0.0, -1, -1
+    ok, ylo, yhi, fylo, fyhi = _slab(ly, ldy, half[b, 1], _YMINUS, _YPLUS)
+    if not ok:
+        return False, 0.0, 0.0, -1, -1
+    if ylo > lo:
+        lo, face_lo = ylo, fylo
+    if yhi < hi:
+        hi, face_hi = yhi, fyhi
+    if hi <= lo or hi <= 0.0:
+        return False, 0.0, 0.0, -1, -1
+    return True, lo, hi, face_lo, face_hi
+
+
+@numba.njit(cache=True, inline="always")
+def _enter(lo: float, hi: float, f_in: int, f_out: int, zb: float, zt: float, oz: float,
+           m: float) -> tuple[float, int]:
+    """Where a ray climbing ``m`` per horizontal metre from height ``oz`` first meets a box
+    it crosses between horizontal distances ``lo`` and ``hi`` (faces ``f_in``, ``f_out``),
+    spanning ``zb`` to ``zt``: the distance and face, or face -1 for none."""
+    if lo >= 0.0:
+        z = oz + m * lo
+        if zb <= z <= zt:
+            hit, face = lo, f_in
+        elif z > zt and m < 0.0:
+            hit, face = (zt - oz) / m, _TOP
+        elif z < zb and m > 0.0:
+            hit, face = (zb - oz) / m, _BOTTOM
+        else:
+            return 0.0, -1
+    elif oz > zt:
+        if m >= 0.0:
+            return 0.0, -1
+        hit, face = (zt - oz) / m, _TOP
+    elif oz < zb:
+        if m <= 0.0:
+            return 0.0, -1
+        hit, face = (zb - oz) / m, _BOTTOM
+    else:
+        # The origin inside the box: the first surface is on the way out.
+        hit, face = hi, f_out
+        if m > 0.0 and (zt - oz) / m < hit:
+            hit, face = (zt - oz) / m, _TOP
+        elif m < 0.0 and (zb - oz) / m < hit:
+            hit, face = (zb - oz) / m, _BOTTOM
+    if hit > hi:
+        return 0.0, -1
+    return hit, face
+
+
 @numba.njit(cache=True)
 def _render(origin: np.ndarray, angle: np.ndarray, row_slope: np.ndarray,
             col_scale: np.ndarray, centre: np.ndarray, half: np.ndarray, cos_yaw: np.ndarray,
@@ -81,21 +143,9 @@ def _render(origin: np.ndarray, angle: np.ndarray, row_slope: np.ndarray,
         dx, dy = math.cos(angle[u]), math.sin(angle[u])
         n = 0
         for b in range(n_box):
-            rx, ry = ox - centre[b, 0], oy - centre[b, 1]
-            c, s = cos_yaw[b], sin_yaw[b]
-            lx, ly = c * rx + s * ry, -s * rx + c * ry
-            ldx, ldy = c * dx + s * dy, -s * dx + c * dy
-            ok, lo, hi, face_lo, face_hi = _slab(lx, ldx, half[b, 0], _XMINUS, _XPLUS)
+            ok, lo, hi, face_lo, face_hi = _cross(ox, oy, dx, dy, centre, half, cos_yaw,
+                                                  sin_yaw, b)
             if not ok:
-                continue
-            ok, ylo, yhi, fylo, fyhi = _slab(ly, ldy, half[b, 1], _YMINUS, _YPLUS)
-            if not ok:
-                continue
-            if ylo > lo:
-                lo, face_lo = ylo, fylo
-            if yhi < hi:
-                hi, face_hi = yhi, fyhi
-            if hi <= lo or hi <= 0.0:
                 continue
             s_in[b], s_out[b], f_in[b], f_out[b] = lo, hi, face_lo, face_hi
             # Insertion by entry (clamped at the camera): the lists are short and nearly
@@ -122,34 +172,11 @@ def _render(origin: np.ndarray, angle: np.ndarray, row_slope: np.ndarray,
                 lo, hi = s_in[b], s_out[b]
                 if max(lo, 0.0) >= best:
                     break
-                zb, zt = centre[b, 2] - half[b, 2], centre[b, 2] + half[b, 2]
-                face = -1
-                if lo >= 0.0:
-                    z = oz + m * lo
-                    if zb <= z <= zt:
-                        hit, face = lo, f_in[b]
-                    elif z > zt and m < 0.0:
-                        hit, face = (zt - oz) / m, _TOP
-                    elif z < zb and m > 0.0:
-                        hit, face = (zb - oz) / m, _BOTTOM
-                    else:
-                        continue
-                elif oz > zt:
-                    if m >= 0.0:
-                        continue
-                    hit, face = (zt - oz) / m, _TOP
-                elif oz < zb:
-                    if m <= 0.0:
-                        continue
-                    hit, face = (zb - oz) / m, _BOTTOM
-                else:
-                    # The camera inside the box: the first surface is on the way out.
-                    hit, face = hi, f_out[b]
-                    if m > 0.0 and (zt - oz) / m < hit:
-                        hit, face = (zt - oz) / m, _TOP
-                    elif m < 0.0 and (zb - oz) / m < hit:
-                        hit, face = (zb - oz) / m, _BOTTOM
-                if hit > hi or hit >= best:
+                hit, face = _enter(lo, hi, f_in[b], f_out[b], centre[b, 2] - half[b, 2],
+                                   centre[b, 2] + half[b, 2], oz, m)
+                if face < 0:
+                    continue
+                if hit >= best:
                     continue
                 best = hit
                 px, py = ox + dx * hit - centre[b, 0], oy + dy * hit - centre[b, 1]
@@ -197,3 +224,4 @@ class ColumnRenderer:
                 self.col_scale, self._centre, self._half, self._cos, self._sin, self._full,
                 dist, tri)
         return dist, tri
+
