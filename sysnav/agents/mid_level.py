@@ -25,7 +25,7 @@ from sysnav.planning.targets import TargetManager
 from sysnav.reasoning.protocol import ObjectInfo, Reasoner
 from sysnav.scene.builder import SceneGraphBuilder
 from sysnav.scene.graph import ObjectNode
-from sysnav.types import Goal, Observation
+from sysnav.types import Detection, Goal, Observation
 
 
 @dataclass
@@ -42,6 +42,7 @@ class AgentParts:
     trajectory: list[tuple[float, float]] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
     timings: dict[str, list[float]] = field(default_factory=dict)
+    detections: list[Detection] = field(default_factory=list)
 
     def event(self, t: float, text: str) -> None:
         self.events.append((round(t, 1), text))

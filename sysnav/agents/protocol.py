@@ -16,7 +16,7 @@ import numpy as np
 from sysnav.control.base_autonomy import NavStatus
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.scene.graph import SceneGraph
-from sysnav.types import Command, Goal, Observation
+from sysnav.types import Command, Detection, Goal, Observation
 
 
 class Mode(StrEnum):
@@ -51,6 +51,7 @@ class AgentArtifacts:
     reasoner_calls: int = 0
     reasoner_fallbacks: int = 0
     timings: dict[str, list[float]] = field(default_factory=dict)
+    detections: list[Detection] = field(default_factory=list)
 
 
 class Agent(Protocol):

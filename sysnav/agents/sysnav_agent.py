@@ -111,7 +111,7 @@ class SysNavAgent:
             parts.builder.graph, self.target, self.mid.current_room,
             np.asarray(parts.trajectory, dtype=float).reshape(-1, 2), parts.nav.status,
             list(parts.events), self.reasoner.log.calls, self.reasoner.log.fallbacks,
-            timings)
+            timings, list(parts.detections))
 
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()
@@ -140,6 +140,7 @@ class SysNavAgent:
         upd = parts.perception.update(obs, self._tried(obs))
         if upd.panorama:
             self._panoramas += 1
+            parts.detections = upd.detections
             with parts.timed("panorama"):
                 with parts.timed("viewpoint"):
                     parts.builder.maybe_add_viewpoint(obs.pose, parts.perception.panorama,

@@ -64,6 +64,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-pictures", action="store_true",
                    help="do not draw failed episodes for the report")
     add_reasoner_options(p, None)
+    p.add_argument("--record", action="store_true",
+                   help="a rerun recording of each episode in recordings/ (extra rerun)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(handler=_eval)
 
@@ -253,6 +255,9 @@ def _eval(args: argparse.Namespace) -> int:
         episodes = episodes[:limit]
     out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{settings.agent}")
     check_reasoner_settings(settings)
+    if args.record:
+        from sysnav.eval.recording import require_rerun
+        require_rerun()
     out.mkdir(parents=True, exist_ok=True)
     _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
                                   "episodes_file": str(Path(path).resolve()),
@@ -273,7 +278,8 @@ def _eval(args: argparse.Namespace) -> int:
             except OSError as exc:
                 raise SysNavInputError(f"episode {ep.id}: world {wp}: {exc.strerror}") \
                     from None
-        jobs.append(EvalJob(index, ep, texts[wp], settings, str(out)))
+        jobs.append(EvalJob(index, ep, texts[wp], settings, str(out),
+                            {"record": True} if args.record else {}))
     ids = {e.id for e in episodes}
     already = len(ids & log.done)
     if not args.quiet:

@@ -57,10 +57,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--start", type=_start, default=None, help="x,y,yaw (default: drawn)")
     run.add_argument("--time-limit", type=float, default=240.0)
     run.add_argument("--out", default="runs/run")
+    run.add_argument("--record", metavar="RRD", default=None,
+                     help="a rerun recording of the episode (extra rerun)")
     _common(run, "any")
     run.set_defaults(handler=_run)
     demo = sub.add_parser("demo", help="one episode in a built-in apartment, offline")
     demo.add_argument("--out", default="runs/demo")
+    demo.add_argument("--record", metavar="RRD", default=None,
+                      help="a rerun recording of the episode (extra rerun)")
     _common(demo, "home")
     demo.set_defaults(handler=_demo)
 
@@ -105,8 +109,12 @@ def execute(args, world, episode, out: Path) -> int:
               f"{''.join(f', {c.kind} {c.value}' for c in goal.constraints)}; "
               f"{len(world.rooms)} rooms, start {episode.start}, agent {settings.agent}")
     out.mkdir(parents=True, exist_ok=True)
+    record = Path(args.record) if args.record else None
+    if record is not None:
+        from sysnav.eval.recording import require_rerun
+        require_rerun()
     run = run_episode(parts, episode, seed=args.seed, progress=progress,
-                      transcript=out / "reasoner.jsonl")
+                      transcript=out / "reasoner.jsonl", record=record)
     if not args.quiet:
         sys.stderr.write("\n")
     res = run.result.to_dict()

@@ -65,7 +65,9 @@ def run_job(job: EvalJob) -> dict[str, Any]:
         parts = assemble(_scene(job.world_json), ep, st, job.seed)
         transcript = (Path(job.out_dir) / "transcripts" / f"{ep.id}.jsonl"
                       if job.out_dir else None)
-        run = run_episode(parts, ep, seed=job.seed, transcript=transcript)
+        record = (Path(job.out_dir) / "recordings" / f"{ep.id}.rrd"
+                  if job.out_dir and job.extra.get("record") else None)
+        run = run_episode(parts, ep, seed=job.seed, transcript=transcript, record=record)
         result = run.result
         result.category = parts.goal.category
         result.goal_kind = goal_kind(parts.goal)

@@ -102,16 +102,20 @@ class EpisodeRun:
 
 def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None = None,
                 seed: int = 0, progress: Callable[[float, AgentArtifacts], None] | None = None,
-                transcript: Path | None = None) -> EpisodeRun:
+                transcript: Path | None = None, record: Path | None = None) -> EpisodeRun:
     """Run the episode to its end; with ``transcript``, every reasoner decision is written
-    there as it is made (``sysnav.reasoning.transcript``)."""
+    there as it is made (``sysnav.reasoning.transcript``); with ``record``, a rerun
+    recording of the episode (``sysnav.eval.recording``)."""
     t0 = time.perf_counter()
     agent = parts.agent
     res = EpisodeResult(episode.id, agent.name, episode.goal, episode.difficulty)
     sim = None
     log = parts.reasoner.log
-    writer = None
+    writer = recorder = None
     try:
+        if record is not None:
+            from sysnav.eval.recording import EpisodeRecorder
+            recorder = EpisodeRecorder(record, episode.id)
         if transcript is not None:
             writer = TranscriptWriter(transcript, {
                 "episode": episode.id, "goal": episode.goal, "agent": agent.name,
@@ -129,6 +133,8 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         while sim.t < episode.time_limit_s:
             log.t = obs.t
             cmd = agent.act(obs)
+            if recorder is not None:
+                recorder.step(obs, agent.artifacts(), log.records)
             if cmd.stop:
                 reason = str(agent.artifacts().stop_reason or StopReason.STOPPED)
                 break
@@ -175,5 +181,7 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         log.sink = None
         if writer is not None:
             writer.close()
+        if recorder is not None:
+            recorder.close()
     res.wall_time_s = round(time.perf_counter() - t0, 2)
     return EpisodeRun(res, sim, agent)
