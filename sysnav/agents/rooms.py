@@ -42,7 +42,7 @@ class RoomExploration:
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
-        self._typed: dict[str, int] = {}
+        self._typed: dict[str, tuple[int, tuple[str, ...]]] = {}
 
     @property
     def current_room(self) -> str | None:
@@ -70,10 +70,17 @@ class RoomExploration:
     def _type_rooms(self) -> None:
         g = self.parts.builder.graph
         for room in g.rooms.values():
-            n = len(g.objects_in(room.id))
-            if n == 0 or self._typed.get(room.id) == n:
+            objects = g.objects_in(room.id)
+            n = len(objects)
+            last = self._typed.get(room.id)
+            if n == 0 or (last is not None and last[0] == n):
                 continue
-            self._typed[room.id] = n
+            kinds = tuple(sorted({o.category for o in objects}))
+            self._typed[room.id] = (n, kinds)
+            if last is not None and last[1] == kinds:
+                # One more of a kind already seen there: the same evidence for the type,
+                # and the prior's answer would be the one the room already has.
+                continue
             ans = self.parts.reasoner.room_category(room_info(g, room, np.zeros(2)))
             g.set_room_type(room.id, ans.type, ans.confidence)
 
