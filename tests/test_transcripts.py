@@ -110,7 +110,7 @@ def test_a_replay_that_goes_its_own_way_names_the_question(tmp_path, world_file)
     first = tmp_path / "prior"
     assert _run(world_file, first).returncode == 0
     lines = (first / "reasoner.jsonl").read_text().splitlines()
-    kept = [lines[0]] + [x for x in lines[1:] if json.loads(x)["kind"] != "room_category"]
+    kept = [lines[0]] + [x for x in lines[1:] if json.loads(x).get("kind") != "room_category"]
     (first / "cut.jsonl").write_text("\n".join(kept) + "\n")
     r = _run(world_file, tmp_path / "a", "--reasoner", f"replay:{first / 'cut.jsonl'}")
     assert r.returncode == 1
@@ -128,15 +128,37 @@ def test_a_replay_that_goes_its_own_way_names_the_question(tmp_path, world_file)
     assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1
 
 
-def test_a_token_budget_runs_out_mid_episode_and_the_eval_reports_the_cost(tmp_path, vlm):
+def _two_episodes(tmp_path: Path) -> Path:
     world = cached_world("apartment", 3, 4)
     save_world(world, tmp_path / "w.json")
     eps = EpisodeMaker("wheeled").make([("w.json", world)], 2, 5, kinds=("plain",))
     for e in eps:
         e.time_limit_s = 30.0
     save_episodes(eps, tmp_path / "eps.json")
+    return tmp_path / "eps.json"
+
+
+def test_an_evaluations_cost_budget_puts_the_later_episodes_on_the_prior(tmp_path, vlm):
     out = tmp_path / "eval"
-    r = run_cli("eval", "--episodes", str(tmp_path / "eps.json"), "--reasoner", "vlm",
+    r = run_cli("eval", "--episodes", str(_two_episodes(tmp_path)), "--reasoner", "vlm",
+                "--vlm-base-url", vlm.url, "--vlm-model", "test-model", "--workers", "1",
+                "--vlm-price-in", "1", "--vlm-eval-max-cost", "0.000001", "--no-pictures",
+                "--quiet", "--out", str(out), env_vars={"SYSNAV_VLM_API_KEY": SECRET})
+    assert r.returncode == 0, r.stderr
+    first, second = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
+    assert first["reasoner_cost"] > 0.000001 and "reasoner_budget_spent" not in first
+    assert second["reasoner_cost"] == 0 and second["reasoner_tokens_in"] == 0
+    assert "the evaluation's cost budget of 1e-06 was spent" in \
+        second["reasoner_budget_spent"]["reason"]
+    header, _ = read_transcript(out / "transcripts" / f"{second['id']}.jsonl")
+    assert header["reasoner"] == "prior"
+    assert json.loads((out / "summary.json").read_text())["reasoner_budget_spent"] == 1
+
+
+def test_a_token_budget_runs_out_mid_episode_and_the_eval_reports_the_cost(tmp_path, vlm):
+    eps = _two_episodes(tmp_path)
+    out = tmp_path / "eval"
+    r = run_cli("eval", "--episodes", str(eps), "--reasoner", "vlm",
                 "--vlm-base-url", vlm.url, "--vlm-model", "test-model",
                 "--vlm-max-tokens", "3000", "--vlm-price-in", "0.5", "--vlm-price-out", "1.5",
                 "--no-pictures", "--quiet", "--out", str(out),
@@ -152,7 +174,11 @@ def test_a_token_budget_runs_out_mid_episode_and_the_eval_reports_the_cost(tmp_p
         before = [x for x in rows if x["t"] < when["t"]]
         after = [x for x in rows if x["t"] > when["t"]]
         assert before and not any(x["fallback"] for x in before)
-        assert after and all(x["fallback"] and "token budget" in x["error"] for x in after)
+        # Afterwards nothing reaches the endpoint: the prior decides, or the client's cache
+        # answers a question asked before (which costs nothing).
+        assert any(x["fallback"] for x in after)
+        assert all((x["fallback"] and "token budget" in x["error"]) or
+                   (x["raw"] is None and x["usage"] is None) for x in after)
         assert res["reasoner_tokens_in"] >= 3000 * 0.5 and res["reasoner_cost"] > 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["reasoner_budget_spent"] == len(spent)

@@ -63,7 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="wall-clock seconds before an episode's worker is killed")
     p.add_argument("--no-pictures", action="store_true",
                    help="do not draw failed episodes for the report")
-    add_reasoner_options(p, None)
+    add_reasoner_options(p, None, evaluation=True)
     p.add_argument("--record", action="store_true",
                    help="a rerun recording of each episode in recordings/ (extra rerun)")
     p.add_argument("--quiet", action="store_true")
@@ -193,6 +193,20 @@ def _settings(args: argparse.Namespace, base, body: str, vocabulary: str):
                    config=config.with_overrides(args.set), **reasoner_settings(args, base))
 
 
+def eval_budget(job, spent: float):
+    """The job as it should run once ``spent`` has gone on the evaluation's VLM: on the
+    prior, saying why, when the evaluation's cost budget is used up."""
+    from dataclasses import replace
+
+    cap = job.settings.vlm_eval_max_cost
+    if cap is None or job.settings.reasoner != "vlm" or spent < cap:
+        return job
+    why = (f"the evaluation's cost budget of {cap:g} was spent ({spent:.4f}) before this "
+           f"episode began: the prior decided it")
+    return replace(job, settings=replace(job.settings, reasoner="prior"),
+                   extra={**job.extra, "eval_budget_spent": why})
+
+
 def _add_latency(summary: dict[str, Any], results: list[dict[str, Any]], out: Path) -> None:
     """Decision latencies per agent from the episodes' transcripts (wall-clock figures stay
     out of the result lines)."""
@@ -287,9 +301,16 @@ def _eval(args: argparse.Namespace) -> int:
               f"{args.workers} worker(s), executor {args.executor} -> {out}/", file=sys.stderr)
     progress = _Progress(len(episodes), already, args.quiet)
 
+    earlier = read_results(out / "results.jsonl") if args.resume else []
+    spent = [sum(float(r.get("reasoner_cost") or 0.0) for r in earlier if r.get("id") in ids)]
+
     def on_result(r: dict[str, Any]) -> None:
+        spent[0] += float(r.get("reasoner_cost") or 0.0)
         log.append(r)
         progress(r)
+
+    def admit(job: EvalJob) -> EvalJob:
+        return eval_budget(job, spent[0])
 
     executor = make_executor(args.executor, args.workers, args.episode_timeout)
     interrupted: int | None = None
@@ -302,7 +323,7 @@ def _eval(args: argparse.Namespace) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread else None
     try:
-        executor.run(jobs, on_result)
+        executor.run(jobs, on_result, admit)
     except KeyboardInterrupt:
         interrupted = 128 + (signal.SIGTERM if terminated else signal.SIGINT)
     finally:

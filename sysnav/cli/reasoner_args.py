@@ -36,7 +36,8 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def add_reasoner_options(p: argparse.ArgumentParser, default: str | None) -> None:
+def add_reasoner_options(p: argparse.ArgumentParser, default: str | None,
+                         evaluation: bool = False) -> None:
     p.add_argument("--reasoner", default=default, type=_reasoner,
                    help="prior, vlm, oracle, or replay:PATH (answers from a transcript, or a "
                         "folder of them; default: prior)")
@@ -49,6 +50,11 @@ def add_reasoner_options(p: argparse.ArgumentParser, default: str | None) -> Non
                    help="tokens per episode, after which the prior decides")
     p.add_argument("--vlm-max-cost", type=_non_negative, default=None,
                    help="money per episode (at the prices below), after which the prior decides")
+    if evaluation:
+        p.add_argument("--vlm-eval-max-cost", type=_non_negative, default=None,
+                       help="money for the whole evaluation: once the finished episodes have "
+                            "spent it, the episodes not yet started run on the prior (those "
+                            "under way finish on the VLM)")
     p.add_argument("--vlm-price-in", type=_non_negative, default=None,
                    help="price per million prompt tokens")
     p.add_argument("--vlm-price-out", type=_non_negative, default=None,
@@ -66,5 +72,7 @@ def reasoner_settings(args: argparse.Namespace, base: Any) -> dict[str, Any]:
             "vlm_model": pick(args.vlm_model, base.vlm_model),
             "vlm_max_tokens": pick(args.vlm_max_tokens, base.vlm_max_tokens),
             "vlm_max_cost": pick(args.vlm_max_cost, base.vlm_max_cost),
+            "vlm_eval_max_cost": pick(getattr(args, "vlm_eval_max_cost", None),
+                                      base.vlm_eval_max_cost),
             "vlm_price_in": pick(args.vlm_price_in, base.vlm_price_in),
             "vlm_price_out": pick(args.vlm_price_out, base.vlm_price_out)}

@@ -63,6 +63,7 @@ class EvalSettings:
     vlm_model: str | None = None
     vlm_max_tokens: int | None = None
     vlm_max_cost: float | None = None
+    vlm_eval_max_cost: float | None = None
     vlm_price_in: float = 0.0
     vlm_price_out: float = 0.0
     replay_missing: str = "error"
@@ -85,7 +86,8 @@ class EvalSettings:
                                    f"{', '.join(sorted(known))}")
         kinds = {"seed": int, "pictures": bool, "vlm_base_url": (str, type(None)),
                  "vlm_model": (str, type(None)), "vlm_max_tokens": (int, type(None)),
-                 "vlm_max_cost": (int, float, type(None)), "vlm_price_in": (int, float),
+                 "vlm_max_cost": (int, float, type(None)),
+                 "vlm_eval_max_cost": (int, float, type(None)), "vlm_price_in": (int, float),
                  "vlm_price_out": (int, float)}
         kw = {}
         for key, value in data.items():

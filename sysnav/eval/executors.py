@@ -24,8 +24,15 @@ from sysnav.eval.job import EvalJob, failed_result, run_job
 OnResult = Callable[[dict[str, Any]], None]
 
 
+Admit = Callable[[EvalJob], EvalJob]
+
+
 class Executor(Protocol):
-    def run(self, jobs: Iterable[EvalJob], on_result: OnResult) -> None: ...
+    """Runs jobs, handing each result to ``on_result`` as it arrives; ``admit`` sees each job
+    the moment it is handed to a worker (after the results before it), and may change it."""
+
+    def run(self, jobs: Iterable[EvalJob], on_result: OnResult,
+            admit: Admit | None = None) -> None: ...
 
 
 def _worker(conn: Connection, threads: int) -> None:
@@ -87,14 +94,17 @@ class LocalExecutor:
         slot.proc.join(5)
         slot.conn.close()
 
-    def run(self, jobs: Iterable[EvalJob], on_result: OnResult) -> None:
+    def run(self, jobs: Iterable[EvalJob], on_result: OnResult,
+            admit: Admit | None = None) -> None:
         queue = list(jobs)[::-1]
         slots = [self._spawn() for _ in range(min(self.workers, max(len(queue), 1)))]
         try:
             while True:
                 for slot in slots:
                     if slot.job is None and queue:
-                        slot.job, slot.started = queue.pop(), time.monotonic()
+                        job = queue.pop()
+                        slot.job, slot.started = (admit(job) if admit else job), \
+                            time.monotonic()
                         slot.conn.send(slot.job)
                 busy = [s for s in slots if s.job is not None]
                 if not busy:
@@ -157,7 +167,8 @@ class RayExecutor:
         self.workers = workers
         self.timeout = episode_timeout_s
 
-    def run(self, jobs: Iterable[EvalJob], on_result: OnResult) -> None:
+    def run(self, jobs: Iterable[EvalJob], on_result: OnResult,
+            admit: Admit | None = None) -> None:
         ray = self.ray
         if not ray.is_initialized():
             address = os.environ.get("RAY_ADDRESS")
@@ -173,6 +184,7 @@ class RayExecutor:
             while queue or pending:
                 while queue and len(pending) < max(limit, 1):
                     job = queue.pop()
+                    job = admit(job) if admit else job
                     pending[task.remote(job)] = (job, time.monotonic())
                 done, _ = ray.wait(list(pending), num_returns=1, timeout=5.0)
                 for ref in done:

@@ -69,6 +69,9 @@ def run_job(job: EvalJob) -> dict[str, Any]:
                   if job.out_dir and job.extra.get("record") else None)
         run = run_episode(parts, ep, seed=job.seed, transcript=transcript, record=record)
         result = run.result
+        if job.extra.get("eval_budget_spent"):
+            result.reasoner_budget_spent = {"t": 0.0, "kind": None,
+                                            "reason": job.extra["eval_budget_spent"]}
         result.category = parts.goal.category
         result.goal_kind = goal_kind(parts.goal)
         if st.pictures and job.out_dir and not result.success and run.sim is not None:

@@ -76,16 +76,27 @@ def decision_line(row: dict[str, Any]) -> str:
 
 
 def reasoner_timeline(path: Path, limit: int = 12) -> list[str]:
-    """The first ``limit`` decisions of an episode's transcript as time-line lines."""
+    """The first ``limit`` decisions of an episode's transcript as time-line lines, each
+    followed by what the robot did next (its events up to the next decision)."""
     from sysnav.reasoning.transcript import read_transcript
 
     try:
-        _, rows = read_transcript(path)
+        _, rows = read_transcript(path, events=True)
     except ValueError:
         return []
-    lines = [decision_line(r) for r in rows[:limit]]
-    if len(rows) > limit:
-        lines.append(f"... and {len(rows) - limit} more decisions")
+    decisions = [r for r in rows if "event" not in r]
+    events = sorted((r for r in rows if "event" in r), key=lambda r: r.get("t") or 0.0)
+    lines = []
+    for i, row in enumerate(decisions[:limit]):
+        lines.append(decision_line(row))
+        until = decisions[i + 1].get("t") if i + 1 < len(decisions) else None
+        t = row.get("t") or 0.0
+        for ev in events:
+            te = ev.get("t") or 0.0
+            if te >= t and (until is None or te < until):
+                lines.append(f"{te:6.1f} s    -> {ev['event']}")
+    if len(decisions) > limit:
+        lines.append(f"... and {len(decisions) - limit} more decisions")
     return lines
 
 

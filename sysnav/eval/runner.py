@@ -143,6 +143,9 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
                 next_report += 10.0
                 progress(sim.t, agent.artifacts())
         art = agent.artifacts()
+        if writer is not None:
+            for t, text in art.events:
+                writer.event(t, text)
         success = False
         if reason == StopReason.STOPPED:
             success = scorer.check(sim.true_pose).success

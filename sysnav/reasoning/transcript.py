@@ -1,11 +1,13 @@
 """Transcripts of the reasoner's decisions (``reasoner.jsonl``), and replaying them.
 
 A transcript is a JSON-lines file: a header (``format``, the episode, the goal, the
-reasoner) and then one line per decision, written the moment it is made, with the question,
+reasoner), then one line per decision, written the moment it is made, with the question,
 the prompt and context the back-end was given, the images sent (JPEG files in ``images/``
 beside it, each saved once and named by its content), the reply's text, the parsed answer,
 the typed decision, latency, tokens, cost, and a fallback with its reason. The API key is
-never among them (the VLM client scrubs it from every error it records).
+never among them (the VLM client scrubs it from every error it records). At the episode's end
+the agent's own events follow (``{"t", "event"}``: a switch of room, a target accepted or
+rejected), so that a time line shows what the robot did after each decision.
 
 ``ReplayReasoner`` answers from a transcript: a VLM run repeated without the endpoint. It
 matches each question by kind and content, in the order they were asked; a question the
@@ -65,6 +67,11 @@ class TranscriptWriter:
         entry["latency_ms"] = round(record.latency_ms, 2)
         self._write(entry)
 
+    def event(self, t: float, text: str) -> None:
+        """What the robot did, at its time (the agent's own event line): the time line puts
+        each decision beside what followed it."""
+        self._write({"t": t, "event": text})
+
     def close(self) -> None:
         self._file.close()
 
@@ -78,9 +85,11 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"{type(value).__name__} in a transcript record")
 
 
-def read_transcript(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """The header and the decision lines of a transcript; a file that is not one raises
-    ``ValueError`` naming the problem."""
+def read_transcript(path: Path, events: bool = False
+                    ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The header and the decision lines of a transcript (with the agent's event lines too,
+    in file order, when ``events``); a file that is not one raises ``ValueError`` naming the
+    problem."""
     path = Path(path)
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
@@ -97,10 +106,12 @@ def read_transcript(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     if not rows or not isinstance(rows[0], dict) or rows[0].get("format") != TRANSCRIPT_FORMAT:
         raise ValueError(f"transcript {path}: not a {TRANSCRIPT_FORMAT} file")
     for n, row in enumerate(rows[1:], 2):
+        if isinstance(row, dict) and isinstance(row.get("event"), str):
+            continue
         if not isinstance(row, dict) or row.get("kind") not in KINDS or \
                 not isinstance(row.get("decision"), dict):
-            raise ValueError(f"transcript {path}, decision {n - 1}: no kind and decision")
-    return rows[0], rows[1:]
+            raise ValueError(f"transcript {path}, line {n}: neither a decision nor an event")
+    return rows[0], [r for r in rows[1:] if events or "event" not in r]
 
 
 def question_key(kind: str, question: dict[str, Any]) -> str:
