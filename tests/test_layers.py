@@ -19,6 +19,7 @@ LAYERS = [
     {"planning"},
     {"agents", "viz"},
     {"eval"},
+    {"ros2"},
     {"cli"},
 ]
 LAYER = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
