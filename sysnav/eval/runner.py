@@ -166,8 +166,7 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         res.reasoner_calls_by_kind = dict(sorted(log.by_kind().items()))
         res.reasoner_tokens_in, res.reasoner_tokens_out = log.tokens()
         res.reasoner_cost = round(log.cost, 6)
-        spent = next((r for r in log.records if r.fallback and "budget" in (r.error or "")),
-                     None)
+        spent = next((r for r in log.records if r.budget), None)
         if spent is not None:
             res.reasoner_budget_spent = {"t": spent.t, "kind": spent.kind,
                                          "reason": spent.error}

@@ -140,7 +140,8 @@ class DecisionRecord:
     """One decision as it was made. ``question`` identifies it across back-ends; ``context``
     and ``prompt`` are what this back-end was given, ``answer`` what it returned (parsed),
     ``raw`` the reply's text; ``decision`` is the typed result the agent got. ``usage`` holds
-    the endpoint's token counts, ``cost`` their price; ``t`` is the simulated time."""
+    the endpoint's token counts, ``cost`` their price; ``t`` is the simulated time;
+    ``budget`` marks a fallback made because a budget was spent."""
 
     kind: str
     context: dict[str, Any]
@@ -157,6 +158,7 @@ class DecisionRecord:
     cost: float = 0.0
     t: float | None = None
     replayed: bool = False
+    budget: bool = False
     images: list[np.ndarray] = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict[str, Any]:

@@ -156,7 +156,8 @@ class ReplayReasoner:
                                         0.0, self.name, bool(row.get("fallback")),
                                         row.get("error"), question, row["decision"],
                                         row.get("prompt"), row.get("raw"), row.get("usage"),
-                                        float(row.get("cost", 0.0)), replayed=True))
+                                        float(row.get("cost", 0.0)), replayed=True,
+                                        budget=bool(row.get("budget"))))
             return decision
         text = f"{kind} question {json.dumps(question, sort_keys=True)}"
         if self.on_missing == "error":

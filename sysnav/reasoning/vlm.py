@@ -84,6 +84,10 @@ class VLMError(RuntimeError):
     pass
 
 
+class BudgetSpent(VLMError):
+    """A call, token or cost budget of the episode is used up."""
+
+
 @dataclass
 class Exchange:
     """One question's round trip: the parsed answer, the reply's text and token counts
@@ -196,7 +200,7 @@ class VLMReasoner:
             return Exchange(self._cache[key])
         spent = self._budget_left()
         if spent:
-            raise VLMError(spent)
+            raise BudgetSpent(spent)
         body = json.dumps({"model": self.config.model, "temperature": 0,
                            "response_format": {"type": "json_object"},
                            "messages": [{"role": "system", "content": SYSTEM_PROMPT},
@@ -205,7 +209,7 @@ class VLMReasoner:
         for attempt in range(self.config.retries + 1):
             spent = self._budget_left()
             if spent:
-                raise VLMError(f"{spent} ({last})")
+                raise BudgetSpent(f"{spent} ({last})")
             self.calls_made += 1
             delay = min(self.config.backoff_s * (2 ** attempt), self.config.max_backoff_s)
             try:
@@ -262,7 +266,8 @@ class VLMReasoner:
                                         (time.perf_counter() - t0) * 1000, self.name,
                                         fallback=True, error=self._scrub(str(exc)),
                                         question=question, decision=asdict(result),
-                                        prompt=prompt, images=images))
+                                        prompt=prompt, images=images,
+                                        budget=isinstance(exc, BudgetSpent)))
             return result
 
     def room_match(self, room_type: str, wanted: str) -> float:
