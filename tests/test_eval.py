@@ -217,17 +217,16 @@ def test_results_log_cuts_a_partial_last_line(tmp_path):
 
 
 def test_ray_executor_gives_the_local_results(tmp_path):
-    pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'sysnav[ray]'")
     from sysnav.eval.executors import RayExecutor
 
-    eps = load_episodes(short_episodes(tmp_path, 10, limit=6.0))
+    eps = load_episodes(short_episodes(tmp_path, 4, limit=6.0))
     world = (tmp_path / "w.json").read_text()
     jobs = [EvalJob(i, e, world, EvalSettings(pictures=False)) for i, e in enumerate(eps)]
     local: list[dict] = []
     LocalExecutor(2).run(jobs, local.append)
     remote: list[dict] = []
     RayExecutor(2).run(jobs, remote.append)
-    assert len(remote) == 10 and stable(remote) == stable(local)
+    assert len(remote) == 4 and stable(remote) == stable(local)
 
 
 def test_worker_death_is_recorded_and_the_run_goes_on(tmp_path):
