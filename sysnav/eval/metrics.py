@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 
 def spl(success: bool, shortest: float, travelled: float) -> float:
     """Success weighted by path length: S * L / max(L, P)."""
@@ -74,7 +76,6 @@ def latency_summary(latencies_ms: list[float]) -> dict[str, float | int | None]:
     out of the result lines and read from the transcripts)."""
     if not latencies_ms:
         return {"mean": None, "p95": None, "n": 0}
-    xs = sorted(latencies_ms)
-    return {"mean": round(sum(xs) / len(xs), 2),
-            "p95": round(xs[min(len(xs) - 1, int(round(0.95 * (len(xs) - 1))))], 2),
-            "n": len(xs)}
+    xs = np.asarray(latencies_ms, dtype=float)
+    return {"mean": round(float(xs.mean()), 2), "p95": round(float(np.percentile(xs, 95)), 2),
+            "n": int(len(xs))}

@@ -16,6 +16,7 @@ import numpy as np
 
 from sysnav.agents.protocol import AgentArtifacts
 from sysnav.errors import SysNavInputError
+from sysnav.eval.report import decision_text
 from sysnav.jpeg import encode_jpeg
 from sysnav.reasoning.protocol import DecisionRecord
 from sysnav.types import Observation
@@ -65,7 +66,8 @@ class EpisodeRecorder:
             rec.set_time("sim_time", duration=float(record.t if record.t is not None
                                                     else obs.t))
             level = "WARN" if record.fallback else "INFO"
-            rec.log("reasoner", rr.TextLog(_decision_text(record), level=level))
+            rec.log("reasoner", rr.TextLog(f"[{record.backend}] "
+                                           f"{decision_text(record.to_dict())}", level=level))
         self._decisions = len(decisions)
         self._steps += 1
 
@@ -113,7 +115,7 @@ class EpisodeRecorder:
         rec.log("world/viewpoints", rr.Points3D(
             np.array([v.position for v in vps], dtype=float).reshape(-1, 3), radii=0.12,
             labels=[v.id for v in vps]))
-        objs = [o for o in graph.objects.values()]
+        objs = list(graph.objects.values())
         rec.log("world/objects", rr.Boxes3D(
             centers=np.array([o.center for o in objs], dtype=float).reshape(-1, 3),
             half_sizes=np.array([o.size for o in objs], dtype=float).reshape(-1, 3) / 2,
@@ -133,9 +135,3 @@ class EpisodeRecorder:
         self.rec.flush()
         self.rec.disconnect()
 
-
-def _decision_text(record: DecisionRecord) -> str:
-    fields = ", ".join(f"{k}={round(v, 2) if isinstance(v, float) else v}"
-                       for k, v in record.decision.items() if not isinstance(v, dict))
-    tail = f" (fallback: {record.error})" if record.fallback else ""
-    return f"{record.kind} [{record.backend}]: {fields}{tail}"

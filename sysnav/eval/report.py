@@ -49,8 +49,9 @@ def _reasoner_table(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
-def decision_line(row: dict[str, Any]) -> str:
-    """One transcript decision as a time-line entry: when, what was asked, what came of it."""
+def decision_text(row: dict[str, Any]) -> str:
+    """One decision (a transcript line, or ``DecisionRecord.to_dict()``): what was asked and
+    what came of it, and a fallback's reason."""
     d = row.get("decision", {})
     kind = row.get("kind", "?")
     if kind == "room_category":
@@ -69,10 +70,15 @@ def decision_line(row: dict[str, Any]) -> str:
         q = row.get("question", {})
         what = (f"{q.get('a', '?')} {q.get('relation', '?')} {q.get('b', '?')}: "
                 f"{'yes' if d.get('holds') else 'no'}")
+    extra = f" (fallback: {row.get('error')})" if row.get("fallback") else ""
+    return f"{kind:16s} {what}{extra}"
+
+
+def decision_line(row: dict[str, Any]) -> str:
+    """A decision as a time-line entry: when, then ``decision_text``."""
     t = row.get("t")
     when = f"{t:6.1f} s" if isinstance(t, (int, float)) else "     - "
-    extra = f" (fallback: {row.get('error')})" if row.get("fallback") else ""
-    return f"{when}  {kind:16s} {what}{extra}"
+    return f"{when}  {decision_text(row)}"
 
 
 def reasoner_timeline(path: Path, limit: int = 12) -> list[str]:

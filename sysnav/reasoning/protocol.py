@@ -100,10 +100,10 @@ class RelationVerdict:
     confidence: float
 
 
-KINDS = ("room_category", "early_stop", "room_query", "object_attribute", "relation")
 DECISIONS: dict[str, type] = {"room_category": RoomType, "early_stop": EarlyStop,
                               "room_query": RoomChoice, "object_attribute": AttributeValue,
                               "relation": RelationVerdict}
+KINDS = tuple(DECISIONS)
 
 
 def decision_from_dict(kind: str, data: dict[str, Any]) -> Any:
