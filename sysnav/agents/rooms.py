@@ -42,7 +42,7 @@ class RoomExploration:
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
-        self._typed: dict[str, tuple[int, tuple[str, ...]]] = {}
+        self._typed: dict[str, tuple[int, tuple[str, ...], tuple[str, float]]] = {}
 
     @property
     def current_room(self) -> str | None:
@@ -76,13 +76,16 @@ class RoomExploration:
             if n == 0 or (last is not None and last[0] == n):
                 continue
             kinds = tuple(sorted({o.category for o in objects}))
-            self._typed[room.id] = (n, kinds)
-            if last is not None and last[1] == kinds:
-                # One more of a kind already seen there: the same evidence for the type,
-                # and the prior's answer would be the one the room already has.
+            held = (room.type, room.type_confidence)
+            if last is not None and last[1] == kinds and last[2] == held:
+                # One more of a kind already seen there, and the room still holds the type
+                # given for those kinds (a room the builder remade would not): the same
+                # evidence, the same answer.
+                self._typed[room.id] = (n, kinds, held)
                 continue
             ans = self.parts.reasoner.room_category(room_info(g, room, np.zeros(2)))
             g.set_room_type(room.id, ans.type, ans.confidence)
+            self._typed[room.id] = (n, kinds, (ans.type, ans.confidence))
 
     def _glimpses_by_room(self) -> dict[str, list[ObjectInfo]]:
         out: dict[str, list[ObjectInfo]] = {}
