@@ -23,7 +23,7 @@ LAYERS = [
     {"cli"},
 ]
 LAYER = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
-PROTOCOL = {"name", "reset", "act", "artifacts"}
+PROTOCOL = {"name", "reset", "act", "artifacts", "retarget"}
 
 
 def _package(path: Path) -> str:

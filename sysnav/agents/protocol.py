@@ -52,6 +52,9 @@ class AgentArtifacts:
     reasoner_fallbacks: int = 0
     timings: dict[str, list[float]] = field(default_factory=dict)
     detections: list[Detection] = field(default_factory=list)
+    waypoint: np.ndarray | None = None
+    reasoner_calls_by_kind: dict[str, int] = field(default_factory=dict)
+    path: np.ndarray | None = None
 
 
 class Agent(Protocol):
@@ -60,5 +63,10 @@ class Agent(Protocol):
     def reset(self, goal: Goal) -> None: ...
 
     def act(self, observation: Observation) -> Command: ...
+
+    def retarget(self, goal: Goal) -> None:
+        """Search for ``goal`` next, keeping the map and scene graph built so far (a robot
+        given its next instruction)."""
+        ...
 
     def artifacts(self) -> AgentArtifacts: ...

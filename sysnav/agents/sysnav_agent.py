@@ -28,7 +28,7 @@ from sysnav.agents.protocol import AgentArtifacts, Mode, StopReason
 from sysnav.control.base_autonomy import BaseAutonomy, NavStatus
 from sysnav.control.motion import as_discrete
 from sysnav.embodiments import Embodiment
-from sysnav.perception.detector import Detector
+from sysnav.perception.detector import Detector, prompt_list
 from sysnav.perception.pipeline import Perception
 from sysnav.planning.approach import (Outcome, PlanClock, Step, TargetApproach,
                                       TargetConfirm)
@@ -84,6 +84,14 @@ class SysNavAgent:
             SceneGraphBuilder(cfg.scene, cfg.exploration.d_cover),
             BaseAutonomy(self.body, cfg.autonomy, cfg.planner, cfg.local_planner),
             TargetManager(self.reasoner, goal))
+        self._panoramas = 0
+        self._last: tuple[float, Command] | None = None
+        self._search(goal)
+
+    def _search(self, goal: Goal) -> None:
+        """A search for ``goal`` from the start of the state machine, on the parts as they
+        are."""
+        cfg = self.config
         self.mid.reset(self.parts)
         self.approach = TargetApproach(self.body, cfg.agent.plan_period,
                                        cfg.agent.approach_patience)
@@ -93,10 +101,8 @@ class SysNavAgent:
         self.stop_reason = None
         self.look = LookAround()
         self.plan_clock = PlanClock()
-        self._panoramas = 0
         self._graph_at = -1e9
         self._rooms_at = -1e9
-        self._last: tuple[float, Command] | None = None
 
     def artifacts(self) -> AgentArtifacts:
         parts = self.parts
@@ -111,7 +117,37 @@ class SysNavAgent:
             parts.builder.graph, self.target, self.mid.current_room,
             np.asarray(parts.trajectory, dtype=float).reshape(-1, 2), parts.nav.status,
             list(parts.events), self.reasoner.log.calls, self.reasoner.log.fallbacks,
-            timings, list(parts.detections))
+            timings, list(parts.detections),
+            None if parts.nav.waypoint is None else np.array(parts.nav.waypoint, dtype=float),
+            dict(self.reasoner.log.by_kind()),
+            None if parts.nav.path is None else np.array(parts.nav.path, dtype=float))
+
+    def retarget(self, goal: Goal) -> None:
+        """The next goal on the same map and scene graph. Rejections are cleared (they
+        answered the last goal); rooms keep their types, and keep their coverage when the
+        detector was already looking for every category the new goal names (a covered room
+        holds no unseen instance of them), else every room is to be searched again."""
+        parts = self.parts
+        if parts is None:
+            self.reset(goal)
+            return
+        perception = parts.perception
+        wanted = [goal.category] + [c.value for c in goal.constraints if c.kind == "relation"]
+        searched = set(perception.prompts) | set(perception.aliases)
+        perception.aliases.update({w: goal.category for w in goal.names[1:]})
+        perception.prompts = prompt_list(list(dict.fromkeys(perception.prompts + wanted))
+                                         + list(perception.aliases))
+        graph = parts.builder.graph
+        graph.clear_rejections()
+        if not set(wanted) <= searched:
+            for rid in graph.rooms:
+                graph.set_room_state(rid, "unvisited")
+        self.goal = parts.goal = goal
+        self.reasoner.reset(goal)
+        parts.targets = TargetManager(self.reasoner, goal)
+        parts.nav.set_waypoint(None)
+        self._search(goal)
+        parts.event(self._last[0] if self._last else 0.0, f"new goal: {goal.text}")
 
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()

@@ -13,16 +13,18 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Image, PointCloud2, PointField
+from sensor_msgs.msg import CompressedImage, Image, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from sysnav.scene.graph import SceneGraph
-from sysnav.types import Pose
+from sysnav.types import Command, Pose
 
 MAP_FRAME = "map"
+BASE_FRAME = "vehicle"
+_ARRAYS = {"32FC1": np.float32, "32SC1": np.int32}
 _FIELD_TYPES = {PointField.FLOAT32: np.float32, PointField.FLOAT64: np.float64}
 _CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1}
 
@@ -130,6 +132,81 @@ def image_from_rgb(rgb: np.ndarray, t: float, frame: str = "camera") -> Image:
     h, w = img.shape[:2]
     return Image(header=Header(stamp=stamp(t), frame_id=frame), height=h, width=w,
                  encoding="rgb8", is_bigendian=0, step=3 * w, data=img.tobytes())
+
+
+def rgb_from_compressed(msg: CompressedImage) -> np.ndarray:
+    """A JPEG or PNG panorama (``sensor_msgs/CompressedImage``) as H x W x 3 uint8 RGB."""
+    import io
+
+    from PIL import Image as PILImage
+
+    try:
+        with PILImage.open(io.BytesIO(bytes(msg.data))) as img:
+            rgb = np.asarray(img.convert("RGB"))
+    except Exception as exc:  # PIL raises several kinds for data it cannot read
+        raise BadMessage(f"CompressedImage ({msg.format or 'no format'}) does not decode: "
+                         f"{type(exc).__name__}") from None
+    h, w = rgb.shape[:2]
+    if w != 2 * h:
+        raise BadMessage(f"CompressedImage of {w}x{h}: an equirectangular panorama is twice "
+                         f"as wide as it is high")
+    return rgb
+
+
+def array_from_image(msg: Image, encoding: str) -> np.ndarray:
+    """A one-channel image (``32FC1`` depth in metres, ``32SC1`` instance ids) as H x W."""
+    if msg.encoding != encoding:
+        raise BadMessage(f"Image encoding {msg.encoding!r}; expected {encoding}")
+    dt = np.dtype(_ARRAYS[encoding]).newbyteorder(">" if msg.is_bigendian else "<")
+    h, w = msg.height, msg.width
+    if msg.step < 4 * w or len(msg.data) < msg.step * h:
+        raise BadMessage(f"Image of {w}x{h} {encoding} with step {msg.step} and "
+                         f"{len(msg.data)} bytes of data")
+    rows = np.frombuffer(bytes(msg.data[:msg.step * h]), dtype=np.uint8).reshape(h, msg.step)
+    return np.ascontiguousarray(rows[:, :4 * w]).view(dt).reshape(h, w).astype(
+        _ARRAYS[encoding])
+
+
+def image_from_array(values: np.ndarray, encoding: str, t: float,
+                     frame: str = "camera") -> Image:
+    arr = np.ascontiguousarray(values, dtype=_ARRAYS[encoding])
+    h, w = arr.shape
+    return Image(header=Header(stamp=stamp(t), frame_id=frame), height=h, width=w,
+                 encoding=encoding, is_bigendian=0, step=4 * w, data=arr.tobytes())
+
+
+def twist_from_command(cmd: Command, t: float, frame: str = BASE_FRAME) -> TwistStamped:
+    msg = TwistStamped(header=Header(stamp=stamp(t), frame_id=frame))
+    msg.twist.linear.x, msg.twist.linear.y = float(cmd.vx), float(cmd.vy)
+    msg.twist.angular.z = float(cmd.wz)
+    return msg
+
+
+def command_from_twist(msg: TwistStamped) -> Command:
+    v = [msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z]
+    if not all(math.isfinite(x) for x in v):
+        raise BadMessage("TwistStamped with a non-finite velocity")
+    return Command(vx=v[0], vy=v[1], wz=v[2])
+
+
+def point_stamped(xy: np.ndarray, z: float, t: float, frame: str = MAP_FRAME
+                  ) -> PointStamped:
+    return PointStamped(header=Header(stamp=stamp(t), frame_id=frame),
+                        point=Point(x=float(xy[0]), y=float(xy[1]), z=float(z)))
+
+
+def xy_from_point(msg: PointStamped) -> np.ndarray:
+    xy = np.array([msg.point.x, msg.point.y], dtype=float)
+    if not np.isfinite(xy).all():
+        raise BadMessage("PointStamped with a non-finite position")
+    return xy
+
+
+def polygon_stamped(polygon: np.ndarray, z: float, t: float, frame: str = MAP_FRAME
+                    ) -> PolygonStamped:
+    msg = PolygonStamped(header=Header(stamp=stamp(t), frame_id=frame))
+    msg.polygon.points = [Point32(x=float(x), y=float(y), z=float(z)) for x, y in polygon]
+    return msg
 
 
 def _marker(kind: int, ns: str, ident: int, t: float, rgba: tuple[float, float, float, float],

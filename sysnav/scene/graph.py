@@ -121,6 +121,14 @@ class SceneGraph:
         self._object(object_id).rejected = True
         self._changed.add(object_id)
 
+    def clear_rejections(self) -> None:
+        """Every object a candidate again: rejections answer one goal, and a new goal (a
+        robot given its next instruction) asks its own question of the same objects."""
+        for obj in self.objects.values():
+            if obj.rejected:
+                obj.rejected = False
+                self._changed.add(obj.id)
+
     def relate(self, a: str, b: str, relation: str) -> None:
         """An on-demand object-object edge (paper IV-A: inferred only when a goal asks)."""
         self._object(a), self._object(b)
