@@ -6,6 +6,8 @@ episode, and on an episode across a 40-room building. Module times are the agent
 (``artifacts().timings``, taken round each module's call), so the figures are those of the
 real code path; the simulator's real-time factor is measured alone (no agent), as the
 budget defines it.
+``scan_step_ms`` is the agent step between panoramas (the map, the base autonomy, the plans
+that fall there): what a robot's scan-rate loop costs once the panorama's work runs beside it.
 ``panorama_update_ms`` is the panorama-rate work the budget names (detection fusion and the
 scene graph's updates over each panorama's period); ``panorama_step_ms``, with no budget of
 its own, is the whole agent step on a panorama tick, with the map update, the simulated
@@ -27,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-BUDGETS = {"agent_step_ms": 20.0, "panorama_update_ms": 100.0, "panorama_step_ms": None,
+BUDGETS = {"agent_step_ms": 20.0, "scan_step_ms": None, "panorama_update_ms": 100.0,
+           "panorama_step_ms": None,
            "map_update_ms": 10.0,
            "fusion_update_ms": 50.0, "graph_update_ms": 100.0, "local_planner_ms": 5.0,
            "exploration_plan_ms": None,
@@ -153,6 +156,7 @@ def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
         factor = pool.apply(_sim_factor)[0]
     out: dict[str, Any] = {
         "agent_step_ms": _stats(apt["agent"]),
+        "scan_step_ms": _stats(apt["step"]),
         "panorama_update_ms": _stats(apt["pano"]),
         "panorama_step_ms": _stats(apt["pano_step"]),
         "map_update_ms": _stats(apt["map"]),
@@ -247,6 +251,8 @@ def compare_bench(rev: str, seconds: float = SIM_SECONDS, rounds: int = 2) -> di
     out: dict[str, Any] = {"against": rev, "against_commit": sha, "rounds": rounds,
                            "simulated_s": seconds, "figures": {}, "runs": runs}
     for key in BUDGETS:
+        if not all(key in r for side in runs.values() for r in side):
+            continue  # a figure one of the trees does not measure
         fig: dict[str, Any] = {}
         for side in ("this", "against"):
             vals = [_figure(r, key) for r in runs[side]]
