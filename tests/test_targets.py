@@ -138,3 +138,31 @@ def test_window_clearance_is_the_whole_maps_distance_wherever_it_matters():
         close = want <= 0.38
         assert np.array_equal(got[close], want[close]), trial
         assert (got[~close] > 0.38).all(), trial
+
+
+def test_a_room_constraint_waits_for_a_sure_type_and_rejects_only_a_covered_room():
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.scene.graph import RoomNode, SceneGraph
+    from sysnav.types import Constraint, Goal
+
+    def case(type_: str, confidence: float, state: str) -> bool | None:
+        g = SceneGraph()
+        g.rooms["room_0"] = RoomNode("room_0", np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
+                                     type=type_, type_confidence=confidence, state=state)
+        g.objects["obj_0"] = ObjectNode("obj_0", "plant", 0.9, (1.0, 1.0, 0.5),
+                                        (0.4, 0.4, 1.0), room="room_0")
+        goal = Goal("plant", [Constraint("room", "living_room")], "plant, in the living room")
+        manager = TargetManager(PriorReasoner(shared_encoder()), goal)
+        verdict = manager.verify(g.objects["obj_0"], g, {})
+        assert g.objects["obj_0"].rejected == (verdict is False)
+        return verdict
+
+    assert case("living_room", 0.9, "exploring") is True
+    # An unsure type (two objects seen so far) decides nothing until the room is covered.
+    assert case("living_room", 0.4, "exploring") is None
+    assert case("living_room", 0.4, "covered") is True
+    # A mismatch while the room is still being explored may be a type that has not firmed
+    # up (a living room read as a dining room before its sofa is seen): it waits.
+    assert case("dining_room", 0.9, "exploring") is None
+    assert case("dining_room", 0.9, "covered") is False

@@ -27,6 +27,7 @@ DEFER_S = 8.0
 TALL = 1.0
 BOX_ERROR = 0.1
 MAX_DEFERS = 3
+ROOM_SURE = 0.6
 
 
 def object_info(node: ObjectNode, inst: ObjectInstance | None = None) -> ObjectInfo:
@@ -108,7 +109,15 @@ class TargetManager:
                 room = graph.rooms.get(node.room or "")
                 if room is None or room.type == "unknown":
                     return None
-                ok &= self.reasoner.room_match(room.type, c.value) >= 0.75
+                # A room's type firms up as its objects turn up: until the room is covered,
+                # an unsure type decides nothing, and a mismatch waits for the last word.
+                final = room.state == "covered"
+                if room.type_confidence < ROOM_SURE and not final:
+                    return None
+                holds = self.reasoner.room_match(room.type, c.value) >= 0.75
+                if not holds and not final:
+                    return None
+                ok &= holds
         self.verdicts[node.id] = bool(ok)
         if not ok:
             graph.reject(node.id)
