@@ -135,3 +135,25 @@ def test_topics_remap_by_name_or_by_default_topic():
     assert t.image == Topics().image
     with pytest.raises(SysNavInputError, match="no topic 'lidar'"):
         Topics().remapped(["lidar:=/x"])
+
+
+def test_compressed_panoramas_decode_and_broken_ones_are_named():
+    import io
+
+    from PIL import Image as PILImage
+    from sensor_msgs.msg import CompressedImage
+
+    from sysnav.ros2.convert import rgb_from_compressed
+
+    rgb = np.zeros((32, 64, 3), np.uint8)
+    rgb[:, :32] = (200, 30, 30)
+    buf = io.BytesIO()
+    PILImage.fromarray(rgb).save(buf, format="PNG")
+    msg = CompressedImage(format="png", data=buf.getvalue())
+    assert np.array_equal(rgb_from_compressed(msg), rgb)
+    with pytest.raises(BadMessage, match="does not decode"):
+        rgb_from_compressed(CompressedImage(format="jpeg", data=b"not a jpeg"))
+    buf = io.BytesIO()
+    PILImage.fromarray(np.zeros((32, 32, 3), np.uint8)).save(buf, format="JPEG")
+    with pytest.raises(BadMessage, match="twice as wide"):
+        rgb_from_compressed(CompressedImage(format="jpeg", data=buf.getvalue()))
