@@ -166,3 +166,29 @@ def test_a_room_constraint_waits_for_a_sure_type_and_rejects_only_a_covered_room
     # up (a living room read as a dining room before its sofa is seen): it waits.
     assert case("dining_room", 0.9, "exploring") is None
     assert case("dining_room", 0.9, "covered") is False
+
+
+def test_once_nothing_is_left_the_nearest_miss_is_reconsidered_once():
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.scene.graph import RoomNode, SceneGraph
+    from sysnav.types import Constraint, Goal
+
+    g = SceneGraph()
+    for rid, type_ in (("room_0", "bathroom"), ("room_1", "dining_room")):
+        g.rooms[rid] = RoomNode(rid, np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
+                                type=type_, type_confidence=0.9, state="covered")
+    for oid, rid in (("obj_0", "room_0"), ("obj_1", "room_1")):
+        g.objects[oid] = ObjectNode(oid, "plant", 0.9, (1.0, 1.0, 0.5), (0.4, 0.4, 1.0),
+                                    room=rid)
+    goal = Goal("plant", [Constraint("room", "living_room")], "plant, in the living room")
+    manager = TargetManager(PriorReasoner(shared_encoder()), goal)
+    assert manager.fallback(g) is None
+    assert [manager.verify(o, g, {}) for o in g.objects.values()] == [False, False]
+    assert manager.candidates(g) == []
+    # A dining room is nearer a living room than a bathroom is.
+    best = manager.fallback(g)
+    assert best is not None and best.id == "obj_1" and not best.rejected
+    assert manager.verify(best, g, {}) is True and manager.candidates(g) == [best]
+    assert manager.fallback(g).id == "obj_0"
+    assert manager.fallback(g) is None

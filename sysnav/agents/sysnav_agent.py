@@ -315,6 +315,12 @@ class SysNavAgent:
             parts.event(obs.t, "nothing left to explore: retry put-off candidates")
             self._graph_at = -1e9
             return Command(), Mode.EXPLORE
+        if waypoint is None and (best := parts.targets.fallback(parts.builder.graph)) \
+                is not None:
+            parts.event(obs.t, f"nothing left to explore: reconsider {best.id}, the nearest "
+                               f"to meeting the goal's constraints")
+            self._graph_at = -1e9
+            return Command(), Mode.EXPLORE
         if waypoint is None and self._look_around_turns() > 0 and (
                 look.at is None or np.linalg.norm(look.at - here) > 0.5):
             # A narrow camera may not have looked behind it here yet: look before giving up.

@@ -44,6 +44,8 @@ class TargetManager:
         self.goal = goal
         self.verdicts: dict[str, bool] = {}
         self.deferred: dict[str, tuple[float, int]] = {}
+        self.unmet: dict[str, float] = {}
+        self._fallen_back: set[str] = set()
 
     def candidates(self, graph: SceneGraph, t: float = float("inf")) -> list[ObjectNode]:
         """Unrejected instances of the goal category, less those deferred past ``t``."""
@@ -76,6 +78,21 @@ class TargetManager:
             self.deferred[k] = (t, self.deferred[k][1])
         return bool(waiting)
 
+    def fallback(self, graph: SceneGraph) -> ObjectNode | None:
+        """Once nothing is left to search: the candidate whose constraints came nearest to
+        holding (its room's type the nearest to the one asked for, its relation the least
+        unlikely), reconsidered once, since stopping at the likeliest instance beats giving
+        up; None when there is none."""
+        left = [(score, k) for k, score in self.unmet.items()
+                if k in graph.objects and k not in self._fallen_back]
+        if not left:
+            return None
+        _, best = max(left)
+        self._fallen_back.add(best)
+        graph.reconsider(best)
+        self.verdicts[best] = True
+        return graph.objects[best]
+
     def verify(self, node: ObjectNode, graph: SceneGraph,
                instances: dict[str, ObjectInstance]) -> bool | None:
         """True or False once decided; None when a room constraint waits for the room type."""
@@ -83,6 +100,7 @@ class TargetManager:
             return self.verdicts[node.id]
         info = object_info(node, instances.get(node.id))
         ok = True
+        near = 1.0
         for c in self.goal.constraints:
             if c.kind == "attribute":
                 attr = c.relation or "color"
@@ -90,6 +108,7 @@ class TargetManager:
                     graph.set_attribute(node.id, attr,
                                         self.reasoner.object_attribute(info, attr).value)
                 ok &= node.attributes[attr] == c.value
+                near *= 1.0 if node.attributes[attr] == c.value else 0.1
             elif c.kind == "relation":
                 others = [o for o in graph.objects.values()
                           if o.category == c.value and o.id != node.id]
@@ -105,6 +124,11 @@ class TargetManager:
                 if not holds and len(others) == 0:
                     return None
                 ok &= holds
+                if not holds:
+                    # The nearer the nearest anchor, the likelier a misjudged relation.
+                    d = min(float(np.linalg.norm(np.subtract(o.center, node.center)))
+                            for o in others)
+                    near *= 0.5 / (1.0 + d)
             elif c.kind == "room":
                 room = graph.rooms.get(node.room or "")
                 if room is None or room.type == "unknown":
@@ -114,12 +138,15 @@ class TargetManager:
                 final = room.state == "covered"
                 if room.type_confidence < ROOM_SURE and not final:
                     return None
-                holds = self.reasoner.room_match(room.type, c.value) >= 0.75
+                match = self.reasoner.room_match(room.type, c.value)
+                holds = match >= 0.75
                 if not holds and not final:
                     return None
                 ok &= holds
+                near *= 1.0 if holds else match
         self.verdicts[node.id] = bool(ok)
         if not ok:
+            self.unmet[node.id] = near
             graph.reject(node.id)
         return bool(ok)
 

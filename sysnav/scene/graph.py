@@ -121,6 +121,11 @@ class SceneGraph:
         self._object(object_id).rejected = True
         self._changed.add(object_id)
 
+    def reconsider(self, object_id: str) -> None:
+        """A rejected object a candidate again (the best left once the search is over)."""
+        self._object(object_id).rejected = False
+        self._changed.add(object_id)
+
     def clear_rejections(self) -> None:
         """Every object a candidate again: rejections answer one goal, and a new goal (a
         robot given its next instruction) asks its own question of the same objects."""
