@@ -135,8 +135,7 @@ class SysNavAgent:
         wanted = [goal.category] + [c.value for c in goal.constraints if c.kind == "relation"]
         searched = set(perception.prompts) | set(perception.aliases)
         perception.aliases.update({w: goal.category for w in goal.names[1:]})
-        perception.prompts = prompt_list(list(dict.fromkeys(perception.prompts + wanted))
-                                         + list(perception.aliases))
+        perception.prompts = prompt_list(perception.prompts + wanted + list(perception.aliases))
         graph = parts.builder.graph
         graph.clear_rejections()
         if not set(wanted) <= searched:

@@ -80,8 +80,8 @@ class TargetManager:
 
     def fallback(self, graph: SceneGraph) -> ObjectNode | None:
         """Once nothing is left to search: the candidate whose constraints came nearest to
-        holding (its room's type the nearest to the one asked for, its relation the least
-        unlikely), reconsidered once, since stopping at the likeliest instance beats giving
+        holding (its room's type the nearest to the one asked for, its relation's anchor the
+        nearest), reconsidered once, since stopping at the likeliest instance beats giving
         up; None when there is none."""
         left = [(score, k) for k, score in self.unmet.items()
                 if k in graph.objects and k not in self._fallen_back]
