@@ -441,3 +441,22 @@ def test_the_global_planner_takes_a_tight_gap_over_a_long_way_round():
         assert path is not None
         x = float(path[np.argmin(np.abs(path[:, 1] - 3.02)), 0])
         assert abs(x - crossing_x) < 0.3, (gap, door, x)
+
+
+def test_carrots_and_points_along_a_path():
+    """The base autonomy's carrot (the first path point far enough from the robot) and the
+    ROS 2 navigator's waypoints (a distance along the path)."""
+    from sysnav.control.base_autonomy import carrot, point_along
+
+    step = np.arange(0.0, 4.0 + 1e-9, 0.05)
+    path = np.vstack([np.column_stack([step, np.zeros_like(step)]),
+                      np.column_stack([np.full(len(step) - 1, 4.0), step[1:]])])
+    goal = path[-1]
+    assert np.allclose(carrot(path, np.array([1.0, 0.2]), 2.0, goal), [3.0, 0.0])
+    assert np.allclose(carrot(path, np.array([3.0, 0.0]), 3.0, goal), [4.0, 2.85])
+    assert np.allclose(carrot(path, np.array([4.0, 3.0]), 3.0, goal), goal)
+    assert np.allclose(carrot(None, np.zeros(2), 3.0, goal), goal)
+    assert np.allclose(point_along(path, np.array([1.0, 0.2]), 2.0, goal), [3.0, 0.0])
+    assert np.allclose(point_along(path, np.array([3.0, 0.0]), 3.0, goal), [4.0, 2.0])
+    assert np.allclose(point_along(path, np.array([4.0, 3.0]), 3.0, goal), goal)
+    assert np.allclose(point_along(None, np.zeros(2), 3.0, goal), goal)

@@ -115,17 +115,6 @@ def test_the_marker_array_holds_the_rooms_and_objects_of_the_scene_graph():
     assert by_ns["target"][0].pose.position.x == pytest.approx(graph.objects[target].center[0])
 
 
-def test_waypoints_lie_a_lookahead_along_the_path():
-    from sysnav.ros2.navigator import lookahead_point
-
-    path = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]])
-    goal = path[-1]
-    assert np.allclose(lookahead_point(path, np.array([1.0, 0.2]), goal, 2.0), [3.0, 0.0])
-    assert np.allclose(lookahead_point(path, np.array([3.0, 0.0]), goal, 3.0), [4.0, 2.0])
-    assert np.allclose(lookahead_point(path, np.array([4.0, 3.0]), goal, 3.0), goal)
-    assert np.allclose(lookahead_point(None, np.zeros(2), goal, 3.0), goal)
-
-
 def test_topics_remap_by_name_or_by_default_topic():
     from sysnav.errors import SysNavInputError
     from sysnav.ros2.topics import Topics

@@ -28,6 +28,31 @@ from sysnav.scene.graph import ObjectNode
 from sysnav.types import Detection, Goal, Observation
 
 
+class Track:
+    """The robot's positions so far, in an array that grows by doubling: the whole track is
+    read at every step on a robot (the navigator reads ``artifacts()`` a scan), so it is
+    never rebuilt from a list. Rows already written never change, so a view is safe."""
+
+    def __init__(self) -> None:
+        self._xy = np.zeros((256, 2))
+        self._n = 0
+
+    def append(self, x: float, y: float) -> None:
+        if self._n == len(self._xy):
+            self._xy = np.vstack([self._xy, np.zeros_like(self._xy)])
+        self._xy[self._n] = (x, y)
+        self._n += 1
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, key: slice) -> np.ndarray:
+        return self._xy[:self._n][key]
+
+    def array(self) -> np.ndarray:
+        return self._xy[:self._n]
+
+
 @dataclass
 class AgentParts:
     body: Embodiment
@@ -39,7 +64,7 @@ class AgentParts:
     builder: SceneGraphBuilder
     nav: BaseAutonomy
     targets: TargetManager
-    trajectory: list[tuple[float, float]] = field(default_factory=list)
+    trajectory: Track = field(default_factory=Track)
     events: list[tuple[float, str]] = field(default_factory=list)
     timings: dict[str, list[float]] = field(default_factory=dict)
     detections: list[Detection] = field(default_factory=list)

@@ -115,7 +115,7 @@ class SysNavAgent:
         return AgentArtifacts(
             self.name, self.mode, self.stop_reason, parts.perception.map,
             parts.builder.graph, self.target, self.mid.current_room,
-            np.asarray(parts.trajectory, dtype=float).reshape(-1, 2), parts.nav.status,
+            parts.trajectory.array(), parts.nav.status,
             list(parts.events), self.reasoner.log.calls, self.reasoner.log.fallbacks,
             timings, list(parts.detections),
             None if parts.nav.waypoint is None else np.array(parts.nav.waypoint, dtype=float),
@@ -133,7 +133,7 @@ class SysNavAgent:
             return
         perception = parts.perception
         wanted = [goal.category] + [c.value for c in goal.constraints if c.kind == "relation"]
-        searched = set(perception.prompts) | set(perception.aliases)
+        searched = set(perception.prompts)
         perception.aliases.update({w: goal.category for w in goal.names[1:]})
         perception.prompts = prompt_list(perception.prompts + wanted + list(perception.aliases))
         graph = parts.builder.graph
@@ -171,7 +171,7 @@ class SysNavAgent:
             return Command.halt()
         parts = self.parts
         here = np.array([obs.pose.x, obs.pose.y])
-        parts.trajectory.append((obs.pose.x, obs.pose.y))
+        parts.trajectory.append(obs.pose.x, obs.pose.y)
         upd = parts.perception.update(obs, self._tried(obs))
         if upd.panorama:
             self._panoramas += 1

@@ -63,6 +63,36 @@ class AutonomyConfig:
     denoise_radius: float = 1.6
 
 
+def carrot(path: np.ndarray | None, here: np.ndarray, distance: float, goal: np.ndarray
+           ) -> np.ndarray:
+    """The first point of a (cell-dense) path, from the one nearest the robot on, at least
+    ``distance`` from it; its end when none is; ``goal`` without a path."""
+    if path is None or len(path) < 2:
+        return goal
+    k0 = int(np.argmin(np.linalg.norm(path - here, axis=1)))
+    ahead = path[k0:]
+    far = np.linalg.norm(ahead - here, axis=1) >= distance
+    return ahead[int(np.argmax(far))] if far.any() else ahead[-1]
+
+
+def point_along(path: np.ndarray | None, here: np.ndarray, distance: float, goal: np.ndarray
+                ) -> np.ndarray:
+    """The point ``distance`` along a path from its point nearest the robot; its end when
+    the path is shorter; ``goal`` without a path. What a base with a local planner of a few
+    metres is sent to (the ROS 2 navigator's waypoints)."""
+    if path is None or len(path) < 2:
+        return goal
+    ahead = path[int(np.argmin(np.linalg.norm(path - here, axis=1))):]
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
+    i = int(np.searchsorted(along, distance))
+    if i >= len(ahead):
+        return ahead[-1]
+    if i == 0:
+        return ahead[0]
+    frac = (distance - along[i - 1]) / max(along[i] - along[i - 1], 1e-12)
+    return ahead[i - 1] + frac * (ahead[i] - ahead[i - 1])
+
+
 class BaseAutonomy:
     def __init__(self, body: Embodiment, config: AutonomyConfig = AutonomyConfig(),
                  planner: PlannerConfig = PlannerConfig(),
@@ -168,14 +198,8 @@ class BaseAutonomy:
             self.progress.reset()
 
     def _carrot(self, pose: Pose) -> np.ndarray:
-        if self.path is None or len(self.path) < 2:
-            return self.waypoint
-        here = np.array([pose.x, pose.y])
-        d = np.linalg.norm(self.path - here, axis=1)
-        k0 = int(np.argmin(d))
-        ahead = self.path[k0:]
-        far = np.linalg.norm(ahead - here, axis=1) >= self.config.carrot_distance
-        return ahead[int(np.argmax(far))] if far.any() else ahead[-1]
+        return carrot(self.path, np.array([pose.x, pose.y]), self.config.carrot_distance,
+                      self.waypoint)
 
     def _guide(self, pose: Pose) -> np.ndarray | None:
         """The global path from the point nearest the robot onward."""

@@ -72,8 +72,8 @@ def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def latency_summary(latencies_ms: list[float]) -> dict[str, float | int | None]:
-    """Mean and 95th percentile of the reasoner's decision latencies (wall-clock, so kept
-    out of the result lines and read from the transcripts)."""
+    """Mean and 95th percentile of wall-clock latencies (the reasoner's decisions, read from
+    the transcripts and kept out of the result lines; the ROS 2 navigator's steps)."""
     if not latencies_ms:
         return {"mean": None, "p95": None, "n": 0}
     xs = np.asarray(latencies_ms, dtype=float)

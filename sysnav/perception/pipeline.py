@@ -53,6 +53,18 @@ def contact_points(pose: Pose, radius: float, step: float, resolution: float,
     return pose.xy + ahead * (radius + step / 2) + s[:, None] * side
 
 
+def fold_scan(occ: OccupancyMap, body: Embodiment, scan: np.ndarray, origin: np.ndarray,
+              pose: Pose, bumped: bool, tried: tuple[float, float] | None = None) -> None:
+    """One registered scan into the map, and a bump as contact marks where the robot tried
+    to go (``tried``: a world heading and a distance; its yaw and a forward step if not
+    given): what every robot's map takes each step, the agent's and a waypoint follower's."""
+    occ.update(scan, origin, pose.z, footprint_radius=body.radius)
+    if bumped:
+        heading, step = tried if tried is not None else (pose.yaw, body.forward_step)
+        occ.mark_contact(contact_points(pose, body.radius, step, occ.config.resolution,
+                                        heading))
+
+
 class Perception:
     def __init__(self, body: Embodiment, detector: Detector, goal_categories: list[str],
                  map_config: MapConfig | None = None,
@@ -89,12 +101,7 @@ class Perception:
             origin = np.array([obs.rgbd.pose.x, obs.rgbd.pose.y, obs.rgbd.pose.z])
         if obs.rgbd is not None and pano is None:
             pano = pinhole_panorama(obs.rgbd)
-        self.map.update(self.scan, origin, obs.pose.z, footprint_radius=self.body.radius)
-        if obs.bumped:
-            heading, step = tried if tried is not None else (obs.pose.yaw,
-                                                              self.body.forward_step)
-            self.map.mark_contact(contact_points(obs.pose, self.body.radius, step,
-                                                 self.map.config.resolution, heading))
+        fold_scan(self.map, self.body, self.scan, origin, obs.pose, obs.bumped, tried)
         self.scans.append(self.scan)
         self.timings.map_ms.append((time.perf_counter() - t0) * 1000)
         out = PerceptionUpdate()

@@ -36,7 +36,9 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from sysnav.agents.protocol import Agent, Mode
+from sysnav.control.base_autonomy import point_along
 from sysnav.embodiments import Embodiment
+from sysnav.eval.metrics import latency_summary
 from sysnav.reasoning.goal import GoalError, GoalParser
 from sysnav.ros2.convert import (BadMessage, array_from_image, markers_from_graph,
                                  point_stamped, points_from_cloud, polygon_stamped,
@@ -45,11 +47,15 @@ from sysnav.ros2.convert import (BadMessage, array_from_image, markers_from_grap
 from sysnav.ros2.topics import Topics
 from sysnav.types import Command, Goal, Observation, Panorama, Pose
 
-# The newest message only (a slow step skips what arrived meanwhile). Reliable by default,
-# as the CMU stack publishes: a panorama is megabytes, and best-effort delivery loses the
-# fragments of one now and then; a best-effort sensor driver needs ``best_effort`` here.
-SENSOR_QOS = {r: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=r)
-              for r in (ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT)}
+def sensor_qos(best_effort: bool) -> QoSProfile:
+    """The newest message only (a slow step skips what arrived meanwhile). Reliable unless
+    asked, as the CMU stack publishes: a panorama is megabytes, and best-effort delivery
+    loses the fragments of one now and then; a best-effort driver needs ``best_effort``."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                      else ReliabilityPolicy.RELIABLE)
+
+
 EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 
@@ -84,38 +90,9 @@ class Latency:
     dropped: int = 0
 
     def summary(self) -> dict[str, Any]:
-        def stats(xs: list[float]) -> dict[str, float | int | None]:
-            if not xs:
-                return {"n": 0, "mean": None, "p95": None}
-            a = np.asarray(xs)
-            return {"n": len(a), "mean": round(float(a.mean()), 2),
-                    "p95": round(float(np.percentile(a, 95)), 2)}
-        return {"scan_ms": stats(self.scan_ms), "panorama_ms": stats(self.panorama_ms),
+        return {"scan_ms": latency_summary(self.scan_ms),
+                "panorama_ms": latency_summary(self.panorama_ms),
                 "scans_dropped": self.dropped}
-
-
-def lookahead_point(path: np.ndarray | None, here: np.ndarray, goal: np.ndarray,
-                    distance: float) -> np.ndarray:
-    """The point ``distance`` along ``path`` from where the robot is on it (the goal itself
-    when nearer): what a base autonomy with a local planner of a few metres can drive to."""
-    if path is None or len(path) < 2:
-        return goal
-    pts = np.asarray(path, dtype=float)
-    seg = np.diff(pts, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    rel = here - pts[:-1]
-    frac = np.clip(np.einsum("ij,ij->i", rel, seg) / np.maximum(length ** 2, 1e-12), 0, 1)
-    near = pts[:-1] + frac[:, None] * seg
-    i = int(np.argmin(np.linalg.norm(near - here, axis=1)))
-    left = distance
-    at = near[i]
-    for j in range(i, len(seg)):
-        to_end = float(np.linalg.norm(pts[j + 1] - at))
-        if to_end >= left:
-            return at + (pts[j + 1] - at) * (left / max(to_end, 1e-12))
-        left -= to_end
-        at = pts[j + 1]
-    return goal
 
 
 class Navigator(Node):
@@ -132,16 +109,14 @@ class Navigator(Node):
         self.problems: dict[str, tuple[str, int, float]] = {}
         self._odom: deque[tuple[float, Pose]] = deque(maxlen=200)
         self._image: tuple[float, np.ndarray] | None = None
-        self._depth: dict[float, np.ndarray] = {}
-        self._instance: dict[float, np.ndarray] = {}
+        self._depth: tuple[float, np.ndarray] | None = None
+        self._instance: tuple[float, np.ndarray] | None = None
         self._pano_used = -math.inf
-        self._pano_at: float | None = None
         self._last_scan = -math.inf
         self._steps = 0
         self._graph_sent = -math.inf
         self._logged: set[str] = set()
-        sensors = SENSOR_QOS[ReliabilityPolicy.BEST_EFFORT if config.best_effort
-                             else ReliabilityPolicy.RELIABLE]
+        sensors = sensor_qos(config.best_effort)
         # Images first: when a step's image and scan are both waiting, the executor takes
         # the subscriptions in the order they were made.
         self.create_subscription(Image, topics.image, self._on_image, sensors)
@@ -245,13 +220,13 @@ class Navigator(Node):
 
     def _on_depth(self, msg: Image) -> None:
         try:
-            self._depth = {seconds(msg.header.stamp): array_from_image(msg, "32FC1")}
+            self._depth = (seconds(msg.header.stamp), array_from_image(msg, "32FC1"))
         except BadMessage as exc:
             self.problem("depth", str(exc))
 
     def _on_instance(self, msg: Image) -> None:
         try:
-            self._instance = {seconds(msg.header.stamp): array_from_image(msg, "32SC1")}
+            self._instance = (seconds(msg.header.stamp), array_from_image(msg, "32SC1"))
         except BadMessage as exc:
             self.problem("instance", str(exc))
 
@@ -261,8 +236,9 @@ class Navigator(Node):
         if self._image is None or self._image[0] <= self._pano_used:
             return None
         t, rgb = self._image
-        depth = self._depth.get(t)
-        inst = self._instance.get(t)
+        depth = self._depth[1] if self._depth is not None and self._depth[0] == t else None
+        inst = self._instance[1] if self._instance is not None and self._instance[0] == t \
+            else None
         if self.config.needs_instance and (inst is None or depth is None):
             return None
         pose = self._pose_at(t)
@@ -275,7 +251,6 @@ class Navigator(Node):
                              f"{w}x{h} panorama")
                 return None
         self._pano_used = t
-        self._pano_at = t
         cam = Pose(pose.x, pose.y, pose.z + self.body.camera_height, pose.yaw)
         return Panorama(rgb, depth if depth is not None else np.zeros((h, w), np.float32),
                         cam, inst, image_id=f"pano_{t:.3f}")
@@ -297,9 +272,9 @@ class Navigator(Node):
             return
         self._last_scan = t
         pano = self._panorama()
-        if pano is None and self._pano_at is not None and \
-                t - self._pano_at > self.config.panorama_timeout:
-            self.problem("panorama", f"no panorama for {t - self._pano_at:.0f} s")
+        if pano is None and t - self._pano_used > self.config.panorama_timeout and \
+                math.isfinite(self._pano_used):
+            self.problem("panorama", f"no panorama for {t - self._pano_used:.0f} s")
         obs = Observation(t, pose, points, pano)
         t0 = time.perf_counter()
         cmd = self.agent.act(obs)
@@ -319,7 +294,7 @@ class Navigator(Node):
         else:
             goal = art.waypoint if art.waypoint is not None and not done else here
             self.pub_waypoint.publish(point_stamped(
-                lookahead_point(art.path, here, goal, self.config.lookahead), pose.z, t))
+                point_along(art.path, here, self.config.lookahead, goal), pose.z, t))
             graph = art.scene_graph
             room = graph.rooms.get(art.current_room or "") if graph is not None else None
             if room is not None and len(room.polygon) >= 3:
@@ -354,7 +329,7 @@ class Navigator(Node):
             out.append(f"a scan on {self.topics.scan}")
         if self._image is None:
             out.append(f"a panorama on {self.topics.image} or {self.topics.compressed}")
-        elif self.config.needs_instance and not self._instance:
+        elif self.config.needs_instance and self._instance is None:
             out.append(f"instance ids on {self.topics.instance} (the simulated detector)")
         return out
 

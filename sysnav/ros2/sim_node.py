@@ -40,6 +40,7 @@ from sysnav.eval.episodes import GoalTruth
 from sysnav.eval.metrics import spl, spt
 from sysnav.eval.runner import EpisodeResult
 from sysnav.perception.mapping import MapConfig, OccupancyMap
+from sysnav.perception.pipeline import fold_scan
 from sysnav.reasoning.goal import GoalError, GoalParser
 from sysnav.ros2.convert import (BadMessage, cloud_from_points, command_from_twist,
                                  image_from_array, image_from_rgb, odometry_from_pose, seconds,
@@ -101,7 +102,6 @@ class SimNode(Node):
         self.status: dict[str, Any] = {}
         self._twist: tuple[float, Command] | None = None
         self._waypoint: np.ndarray | None = None
-        self._answered_at: float | None = None
         self._response = -math.inf
         self._announced = -math.inf
         self.map = OccupancyMap(MapConfig().resolved(body), seed=seed)
@@ -159,7 +159,6 @@ class SimNode(Node):
         self.scoring = Scoring(text, len(self.results) + 1, targets, start, self.sim.t,
                                self.sim.path_length, self.sim.collisions, self.sim.steps,
                                scorer.shortest_path(start))
-        self._answered_at = None
 
     def _scorer(self, targets: list[str]) -> EpisodeScorer:
         key = tuple(targets)
@@ -267,7 +266,7 @@ class SimNode(Node):
                 return Command()
             return self._twist[1]
         origin = np.array([obs.pose.x, obs.pose.y, obs.pose.z + self.body.lidar_height])
-        self.map.update(obs.lidar, origin, obs.pose.z, footprint_radius=self.body.radius)
+        fold_scan(self.map, self.body, obs.lidar, origin, obs.pose, obs.bumped)
         return self.nav.step(obs.pose, self.map, obs.t, obs.bumped, obs.lidar)
 
     def run(self, executor: SingleThreadedExecutor) -> list[dict[str, Any]]:
