@@ -57,15 +57,33 @@ def demo(tmp_path_factory) -> tuple[Path, str, str, dict]:
     return path, start, ep.goal, ref
 
 
-def _env(domain: int) -> dict[str, str]:
+# Fast DDS over UDP alone, as where shared memory is unavailable: a megabyte panorama then
+# lands well after the small messages published after it.
+UDP_ONLY = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="udp_only" is_default_profile="true">
+    <rtps>
+      <userTransports><transport_id>udp</transport_id></userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+</profiles>
+"""
+
+
+def _env(domain: int, **extra: str) -> dict[str, str]:
     return dict(os.environ, ROS_DOMAIN_ID=str(domain), HF_HUB_OFFLINE="1",
-                PYTHONUNBUFFERED="1")
+                PYTHONUNBUFFERED="1", **extra)
 
 
-def _sysnav(args: list[str], domain: int, log: Path) -> subprocess.Popen:
+def _sysnav(args: list[str], domain: int, log: Path, **env: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "sysnav.cli.main", *args],
-                            env=_env(domain), stdout=open(log, "w"), stderr=subprocess.STDOUT,
-                            cwd=Path(__file__).resolve().parents[1])
+                            env=_env(domain, **env), stdout=open(log, "w"),
+                            stderr=subprocess.STDOUT, cwd=Path(__file__).resolve().parents[1])
 
 
 def _stop(proc: subprocess.Popen) -> int:
@@ -79,18 +97,20 @@ def _stop(proc: subprocess.Popen) -> int:
     return proc.returncode
 
 
-def _navigate(world: Path, out: Path, domain: int, *extra: str) -> subprocess.Popen:
+def _navigate(world: Path, out: Path, domain: int, *extra: str, **env: str
+              ) -> subprocess.Popen:
     return _sysnav(["ros2", "navigate", "--world", str(world), "--stats",
-                    str(out / "nav.json"), *extra], domain, out / "nav.log")
+                    str(out / "nav.json"), *extra], domain, out / "nav.log", **env)
 
 
-def _pair(demo, tmp_path: Path, follow: str, output: str, *sim_args: str) -> dict:
+def _pair(demo, tmp_path: Path, follow: str, output: str, *sim_args: str,
+          **env: str) -> dict:
     world, start, goal, _ = demo
     domain = _domain()
-    nav = _navigate(world, tmp_path, domain, "--output", output)
+    nav = _navigate(world, tmp_path, domain, "--output", output, **env)
     sim = _sysnav(["ros2", "sim", "--world", str(world), "--start", start, "--goal", goal,
                    "--follow", follow, "--out", str(tmp_path), "--time-limit", "120",
-                   *sim_args], domain, tmp_path / "sim.log")
+                   *sim_args], domain, tmp_path / "sim.log", **env)
     try:
         assert sim.wait(300) == 0, (tmp_path / "sim.log").read_text()[-2000:]
     finally:
@@ -109,11 +129,19 @@ def _close(res: dict, ref: dict) -> None:
 @pytest.mark.parametrize("follow,output", [("cmd_vel", "cmd_vel"), ("way_point", "waypoint")])
 def test_sim_and_navigator_in_two_processes_find_the_demo_target(demo, tmp_path, follow,
                                                                  output):
-    """In lockstep (each simulated step waits for the navigator's answer), as reproducible
-    as ``sysnav run``; both output modes."""
+    """In lockstep (each simulated step waits for the navigator's answer); both output
+    modes. Driven by velocity the run is ``sysnav run``'s to the step, over UDP too."""
+    env = {}
+    if output == "cmd_vel":
+        (tmp_path / "udp.xml").write_text(UDP_ONLY)
+        env = {"FASTDDS_DEFAULT_PROFILES_FILE": str(tmp_path / "udp.xml")}
     res = _pair(demo, tmp_path, follow, output, "--lockstep",
-                "--record", str(tmp_path / "run.mcap"))
+                "--record", str(tmp_path / "run.mcap"), **env)
     _close(res, demo[3])
+    if output == "cmd_vel":
+        ref = demo[3]
+        assert (res["steps"], res["reasoner_calls"]) == (ref["steps"], ref["reasoner_calls"])
+        assert res["spl"] == pytest.approx(ref["spl"], abs=1e-9)
     assert res["follow"] == follow and res["latency"]["scan_ms"]["n"] > 100
     # Every topic both ways is in the bag, as many times as the run made it.
     counts: dict[str, int] = {}
@@ -128,12 +156,16 @@ def test_sim_and_navigator_in_two_processes_find_the_demo_target(demo, tmp_path,
             if head is not None:
                 stamps.setdefault(channel.topic, set()).add(seconds(head.stamp))
     # One scan and odometry a step, a panorama a second (the first step is offered again
-    # until the navigator has started).
+    # until the navigator has started), up to the answered step and a step or two more
+    # while the answer was on its way.
     steps = res["steps"]
-    assert len(stamps["/registered_scan"]) == len(stamps["/state_estimation"]) == steps + 1
+    scans = sorted(stamps["/registered_scan"])
+    assert scans == sorted(stamps["/state_estimation"])
+    assert np.allclose(scans, 0.1 * np.arange(len(scans)))
+    assert steps + 1 <= len(scans) <= steps + 3
     assert counts["/clock"] == counts["/registered_scan"] == counts["/state_estimation"]
     assert counts["/camera/image"] == counts["/camera/depth"] == counts["/camera/instance"]
-    assert len(stamps["/camera/image"]) == int(res["time_s"]) + 1
+    assert len(stamps["/camera/image"]) == int(scans[-1] + 1e-6) + 1
     out_topic = "/cmd_vel" if output == "cmd_vel" else "/way_point"
     assert counts[out_topic] >= 0.8 * steps
     assert counts["/sysnav/status"] >= 2 and counts["/target_object_answer"] == 1

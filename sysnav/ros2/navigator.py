@@ -311,8 +311,10 @@ class Navigator(Node):
         graph = art.scene_graph
         node = graph.objects.get(art.target or "") if graph is not None else None
         found = art.stop_reason == "stopped" and node is not None
-        body = {"goal": self.goal_text, "found": bool(found), "t": round(t, 2),
-                "stop_reason": str(art.stop_reason) if art.stop_reason else None}
+        body = {"goal": self.goal_text, "found": bool(found), "t": round(t, 3),
+                "stop_reason": str(art.stop_reason) if art.stop_reason else None,
+                "reasoner_calls": art.reasoner_calls,
+                "reasoner_calls_by_kind": art.reasoner_calls_by_kind}
         if found:
             body.update(object=node.id, category=node.category,
                         position=[round(float(v), 3) for v in node.center])

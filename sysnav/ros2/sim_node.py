@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PointStamped, PolygonStamped, TwistStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -56,6 +58,7 @@ RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                     reliability=ReliabilityPolicy.RELIABLE)
 FOLLOW_TOLERANCE = 0.05
+HISTORY = 600
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,18 @@ class SimNodeConfig:
     time_limit: float = 240.0
     stay: bool = False
     command_timeout: float = 0.5
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The world's counters after a step, so that an answer is scored at the step it
+    answers, however late it arrives."""
+
+    t: float
+    pose: Pose
+    path: float
+    collisions: int
+    steps: int
 
 
 @dataclass
@@ -94,6 +109,8 @@ class SimNode(Node):
         self.sim = Simulator(scene, body, seed=seed)
         self.scorer_cache: dict[tuple[str, ...], EpisodeScorer] = {}
         self.obs = self.sim.reset(start)
+        self.history: deque[Snapshot] = deque(maxlen=HISTORY)
+        self._remember()
         self.recorder = BagRecorder(record) if record is not None else None
         self.goal = goal
         self.scoring: Scoring | None = None
@@ -108,12 +125,14 @@ class SimNode(Node):
         # A base that stops where it is sent: the navigator's approach poses are exact to
         # a few centimetres (the CMU local planner's stop distance is a parameter too).
         self.nav = BaseAutonomy(body, AutonomyConfig(goal_tolerance=FOLLOW_TOLERANCE))
+        # Sensor streams keep one message: a reliable writer with a deeper history holds
+        # back its acknowledgements for a heartbeat period (seconds), which lockstep waits on.
         pubs = {"clock": (Clock, topics.clock), "odometry": (Odometry, topics.odometry),
                 "scan": (PointCloud2, topics.scan), "image": (Image, topics.image),
                 "depth": (Image, topics.depth), "instance": (Image, topics.instance),
                 "instruction": (String, topics.instruction)}
         self.pubs = {k: (self.create_publisher(cls, name, SENSOR if k in (
-            "scan", "image", "depth", "instance") else RELIABLE), name)
+            "scan", "image", "depth", "instance", "odometry") else RELIABLE), name)
             for k, (cls, name) in pubs.items()}
         self._listen(TwistStamped, topics.cmd_vel, self._on_twist)
         self._listen(PointStamped, topics.way_point, self._on_waypoint)
@@ -185,19 +204,35 @@ class SimNode(Node):
         if self.scoring is None or body.get("goal") != self.scoring.goal:
             return
         self._finish("stopped" if body.get("stop_reason") == "stopped" else
-                     str(body.get("stop_reason") or "gave_up"))
+                     str(body.get("stop_reason") or "gave_up"), body)
 
-    def _finish(self, reason: str) -> None:
+    def _remember(self) -> None:
+        sim = self.sim
+        self.history.append(Snapshot(sim.t, sim.true_pose, sim.path_length, sim.collisions,
+                                     sim.steps))
+
+    def _at(self, t: float | None) -> Snapshot:
+        """The world as it was at step ``t`` (the newest where ``t`` is unknown or gone)."""
+        now = self.history[-1]
+        if t is None:
+            return now
+        best = min(self.history, key=lambda h: abs(h.t - t))
+        return best if abs(best.t - t) <= self.sim.config.dt / 2 else now
+
+    def _finish(self, reason: str, answer: dict[str, Any] | None = None) -> None:
         s = self.scoring
         if s is None:
             return
         self.scoring = None
+        answer = answer or {}
+        t = answer.get("t")
+        at = self._at(float(t) if isinstance(t, (int, float)) else None)
         success = False
         if reason == "stopped":
-            success = self._scorer(s.target_ids).check(self.sim.true_pose).success
+            success = self._scorer(s.target_ids).check(at.pose).success
             reason = "success" if success else "wrong_object"
-        length = self.sim.path_length - s.path0
-        elapsed = self.sim.t - s.t0
+        length = at.path - s.path0
+        elapsed = at.t - s.t0
         finite = math.isfinite(s.shortest)
         res = EpisodeResult(f"ros2-{s.index:04d}", "sysnav", s.goal, None)
         res.success = bool(success)
@@ -207,10 +242,11 @@ class SimNode(Node):
         res.path_length_m = round(length, 3)
         res.shortest_path_m = round(s.shortest, 3) if finite else None
         res.stop_reason = reason
-        res.reasoner_calls = int(self.status.get("reasoner_calls", 0))
-        res.reasoner_calls_by_kind = dict(self.status.get("reasoner_calls_by_kind", {}))
-        res.collisions = self.sim.collisions - s.collisions0
-        res.steps = self.sim.steps - s.steps0
+        counts = answer if "reasoner_calls" in answer else self.status
+        res.reasoner_calls = int(counts.get("reasoner_calls", 0))
+        res.reasoner_calls_by_kind = dict(counts.get("reasoner_calls_by_kind", {}))
+        res.collisions = at.collisions - s.collisions0
+        res.steps = at.steps - s.steps0
         out = res.to_dict()
         out["follow"] = self.config.follow
         out["latency"] = self.status.get("latency")
@@ -254,11 +290,24 @@ class SimNode(Node):
             if pano.instance is not None:
                 self._publish("instance", image_from_array(pano.instance, "32SC1", t))
         self._publish("odometry", odometry_from_pose(obs.pose, t))
+        if self.config.lockstep:
+            self._delivered("odometry", *(("image", "depth", "instance") if pano else ()))
         self._publish("scan", cloud_from_points(obs.lidar, t))
         if self.goal is not None and self.status.get("goal") != self.goal and \
                 time.monotonic() - self._announced > 1.0:
             self._announced = time.monotonic()
             self._publish("instruction", String(data=self.goal))
+
+    def _delivered(self, *keys: str) -> None:
+        """Wait until every reliable subscriber holds what was just published on ``keys``:
+        DDS orders nothing across topics, and over UDP a megabyte panorama can land after
+        the scan of its step, which the navigator would then take without it."""
+        wait = Duration(seconds=self.config.step_timeout)
+        for key in keys:
+            pub, name = self.pubs[key]
+            if not pub.wait_for_all_acked(wait):
+                self.get_logger().warning(f"{name} not acknowledged within "
+                                          f"{self.config.step_timeout:.1f} s", once=True)
 
     def _command(self, obs: Observation) -> Command:
         if self.config.follow == "cmd_vel":
@@ -302,6 +351,7 @@ class SimNode(Node):
                 if self.finished:
                     break
             self.obs = self.sim.step(self._command(obs))
+            self._remember()
         if self.recorder is not None:
             self.recorder.close()
         return self.results
