@@ -149,3 +149,56 @@ def test_the_seen_cells_grow_by_a_sorted_merge_equal_to_a_union():
         assert np.array_equal(grown, np.union1d(seen, cells)), i
         seen = grown
     assert len(seen) > 40000
+
+
+def _heavy_steps(pace: bool, seconds: float = 15.0) -> list[set[str]]:
+    """The heavy jobs of each step of the demo episode: a panorama, the scene graph's update,
+    a replan of the global path."""
+    from sysnav.agents.config import SysNavConfig
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.eval.episodes import demo_episode
+    from sysnav.sim.simulator import Simulator
+
+    world, ep = demo_episode("wheeled")
+    cfg = SysNavConfig().with_overrides([f"agent.pace={str(pace).lower()}"])
+    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary="any", config=cfg), 0)
+    agent = parts.agent
+    sim = Simulator(parts.scene, parts.body, seed=0)
+    obs = sim.reset(Pose(ep.start[0], ep.start[1], 0.0, ep.start[2]))
+    agent.reset(parts.goal)
+    jobs: set[str] = set()
+
+    def spy(obj, name: str, job: str) -> None:
+        inner = getattr(obj, name)
+
+        def wrapped(*a, **kw):
+            jobs.add(job)
+            return inner(*a, **kw)
+        setattr(obj, name, wrapped)
+
+    spy(agent.parts.builder, "update_objects", "graph")
+    spy(agent.parts.nav, "_replan", "replan")
+    steps = []
+    while sim.t < seconds:
+        jobs.clear()
+        if obs.panorama is not None:
+            jobs.add("panorama")
+        cmd = agent.act(obs)
+        steps.append(set(jobs))
+        if cmd.stop:
+            break
+        obs = sim.step(cmd)
+    return steps
+
+
+def test_heavy_work_is_paced_one_job_a_step_and_still_done_every_second():
+    paced, unpaced = _heavy_steps(True), _heavy_steps(False)
+    panoramas = sum("panorama" in s for s in paced)
+    assert panoramas >= 14
+    # Unpaced, the scene graph's update and the replans fall on the panorama's step.
+    assert sum({"panorama", "graph"} <= s for s in unpaced) >= 0.8 * panoramas
+    # Paced, after the first step no panorama shares its step with the graph's update, and
+    # the graph is still updated about once a panorama.
+    assert not any({"panorama", "graph"} <= s for s in paced[1:])
+    assert sum("graph" in s for s in paced) >= 0.9 * panoramas
+    assert sum(len(s) > 1 for s in paced[1:]) < sum(len(s) > 1 for s in unpaced[1:]) / 2

@@ -30,8 +30,12 @@ from sysnav.scene.builder import SceneConfig
 
 @dataclass(frozen=True)
 class AgentConfig:
-    """The agent's own clocks and patience (the modules' parameters are beside it)."""
+    """The agent's own clocks and patience (the modules' parameters are beside it).
+    ``pace``: at most one heavy job a step (a panorama's fusion, the scene graph's update, a
+    periodic plan or replan); the others that fall due wait a step or two, which halves the
+    slowest steps of a robot's scan loop."""
 
+    pace: bool = True
     graph_period: float = 1.0
     rooms_period: float = 1.0
     plan_period: float = 2.0

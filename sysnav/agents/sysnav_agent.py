@@ -100,7 +100,7 @@ class SysNavAgent:
         self.target: str | None = None
         self.stop_reason = None
         self.look = LookAround()
-        self.plan_clock = PlanClock()
+        self.plan_clock = PlanClock(pace=cfg.agent.pace)
         self._graph_at = -1e9
         self._rooms_at = -1e9
 
@@ -173,6 +173,7 @@ class SysNavAgent:
         here = np.array([obs.pose.x, obs.pose.y])
         parts.trajectory.append(obs.pose.x, obs.pose.y)
         upd = parts.perception.update(obs, self._tried(obs))
+        self.plan_clock.new_step(heavy=upd.panorama)
         if upd.panorama:
             self._panoramas += 1
             parts.detections = upd.detections
@@ -183,8 +184,10 @@ class SysNavAgent:
                 self.mid.on_panorama(obs)
                 if self.look.pending < 0:
                     self.look.pending = self._look_around_turns()
-        if obs.t - self._graph_at >= self.config.agent.graph_period:
+        if obs.t - self._graph_at >= self.config.agent.graph_period and (
+                self._graph_at == -1e9 or not self.plan_clock.busy):
             self._update_graph(obs, here)
+            self.plan_clock.heavy()
         mode = self.mode
         for _ in range(len(Mode) + 2):
             cmd, mode = self._handlers[mode](obs, here)
@@ -305,7 +308,7 @@ class SysNavAgent:
         if nav.status.failed and nav.waypoint is not None:
             self.mid.failed(nav.waypoint)
             parts.event(obs.t, f"viewpoint {np.round(nav.waypoint, 1)} {nav.status}")
-        self.plan_clock.at = obs.t
+        self.plan_clock.planned(obs.t)
         waypoint = self.mid.next_waypoint(obs.t, here)
         if waypoint is None and obs.t < self.config.agent.warmup:
             self.plan_clock.expire()
@@ -337,4 +340,4 @@ class SysNavAgent:
     def _drive(self, obs: Observation) -> Command:
         parts = self.parts
         return parts.nav.step(obs.pose, parts.perception.map, obs.t, obs.bumped,
-                              parts.perception.scan)
+                              parts.perception.scan, defer_replan=self.plan_clock.busy)

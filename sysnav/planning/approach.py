@@ -46,12 +46,28 @@ class Step:
 @dataclass
 class PlanClock:
     """When the agent last planned; shared by exploring and approaching, so that a plan
-    made in one mode holds for ``plan_period`` in the next."""
+    made in one mode holds for ``plan_period`` in the next. ``busy`` marks a step that
+    already did heavy work (a panorama, the scene graph): a plan that merely fell due then
+    waits a step, so that periodic jobs do not pile onto one step; an expired plan (an
+    event asked for it) does not wait."""
 
     at: float = -1e9
+    pace: bool = True
+    busy: bool = False
 
     def due(self, t: float, period: float) -> bool:
-        return t - self.at >= period
+        return self.at == -1e9 or (t - self.at >= period and not self.busy)
+
+    def new_step(self, heavy: bool) -> None:
+        self.busy = self.pace and heavy
+
+    def heavy(self) -> None:
+        """This step did heavy work: what merely falls due waits for the next."""
+        self.busy = self.pace
+
+    def planned(self, t: float) -> None:
+        self.at = t
+        self.heavy()
 
     def expire(self) -> None:
         self.at = -1e9
@@ -74,7 +90,7 @@ class TargetApproach:
              occ: OccupancyMap, nav: BaseAutonomy, scan: np.ndarray, clock: PlanClock
              ) -> Step:
         if self.goal is None or clock.due(obs.t, self.plan_period):
-            clock.at = obs.t
+            clock.planned(obs.t)
             near = self.body.camera_min_range
             goal = approach_pose(occ.grid, occ.free(), occ.occupied(), node, here,
                                  self.body.radius, occ.top, min_gap=near)
@@ -96,7 +112,7 @@ class TargetApproach:
             self._closest = (gap, obs.t)
         elif obs.t - self._closest[1] > self.patience:
             return Step(Outcome.PUT_OFF, Command(), "no progress")
-        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, scan)
+        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, scan, defer_replan=clock.busy)
         if nav.status is NavStatus.REACHED and not self.final:
             clock.expire()
             return Step(Outcome.MOVING, Command())
