@@ -3,7 +3,12 @@
 matched and joined by a room-room edge), apartments and buildings, with open-plan spaces
 reported apart.
 
-Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10] [--workers 2]``.
+Rooms are matched twice: by the masks of free floor (what the segmentation sees), and by
+polygon IoU of each found room's outline against the room's own polygon, floor under the
+furniture included (what a room is to its walls).
+
+Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10] [--workers 2]
+[--style realistic]``.
 """
 
 from __future__ import annotations
@@ -14,6 +19,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import networkx as nx
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
 
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import map_tour
@@ -33,14 +40,26 @@ def _match(truth: dict[str, np.ndarray], pred: dict[str, np.ndarray]) -> dict[st
             if _iou(tm, pm) >= 0.5}
 
 
-def evaluate(kind: str, seed: int) -> dict:
+def _polygon_match(truth: dict[str, Polygon], pred: dict[str, Polygon]) -> dict[str, str]:
+    """Each truth room's found room, where their polygons' IoU is at least 0.5."""
+    out = {}
+    for tid, tp in truth.items():
+        for pid, pp in pred.items():
+            union = tp.union(pp).area
+            if union > 0 and tp.intersection(pp).area / union >= 0.5:
+                out[tid] = pid
+    return out
+
+
+def evaluate(kind: str, seed: int, style: str = "procedural") -> dict:
     """One full-coverage tour, scored against the world's rooms and doors.
 
     Open plans are rooms joined by a wide opening (a living room, kitchen and dining room
     with no wall between them, only stubs at the ends). No wall divides them, so they are
     one space to a wall-based segmentation; they are scored apart: as rooms, and as one
     space per connected open plan (the union of its rooms)."""
-    world = generate_world(kind, seed, 40 if kind == "building" else None)
+    world = generate_world(kind, seed, 40 if kind == "building" else None,
+                           style if kind == "apartment" else "procedural")
     builder = SceneGraphBuilder()
     update_ms = []
     for k, occ, obs in map_tour(world, get_embodiment("wheeled"), seed):
@@ -62,6 +81,9 @@ def evaluate(kind: str, seed: int) -> dict:
     open_plan = set(openings.nodes)
     pred = {rid: builder.dense_mask(node.mask) for rid, node in builder.graph.rooms.items()}
     match = _match(truth, pred)
+    outlines = {rid: shapely.make_valid(Polygon(node.polygon))
+                for rid, node in builder.graph.rooms.items() if len(node.polygon) >= 3}
+    poly_match = _polygon_match({r.id: r.shape for r in world.rooms}, outlines)
     # A found room belongs to the open plans if most of it lies in open-plan rooms.
     on_plan = {pid for pid, pm in pred.items()
                if max(truth, key=lambda t: int((truth[t] & pm).sum())) in open_plan}
@@ -91,6 +113,7 @@ def evaluate(kind: str, seed: int) -> dict:
     unit_match = _match(unit_mask, pred)
     unit_doors = [d for d in doors if unit_of[d.rooms[0]] != unit_of[d.rooms[1]]]
     return {"truth": len(truth), "pred": len(pred), "tp": len(match),
+            "poly_tp": len(poly_match), "poly_pred_tp": len(set(poly_match.values())),
             "truth_closed": len(truth) - len(open_plan),
             "tp_closed": sum(1 for t in match if t not in open_plan),
             "pred_closed": len(pred) - len(on_plan),
@@ -118,6 +141,8 @@ def main() -> None:
     ap.add_argument("--buildings", type=int, default=10)
     ap.add_argument("--seed", type=int, default=900)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--style", default="procedural", choices=["procedural", "realistic"],
+                    help="the apartments' generator style")
     args = ap.parse_args()
     for kind, n in (("apartment", args.apartments), ("building", args.buildings)):
         if n == 0:
@@ -127,7 +152,7 @@ def main() -> None:
         t0 = time.perf_counter()
         seeds = [args.seed + k for k in range(n)]
         with ProcessPoolExecutor(args.workers) as pool:
-            for r in pool.map(evaluate, [kind] * n, seeds):
+            for r in pool.map(evaluate, [kind] * n, seeds, [args.style] * n):
                 ms += r.pop("update_ms")
                 for key, v in r.items():
                     tot[key] = tot.get(key, 0) + v
@@ -137,6 +162,9 @@ def main() -> None:
         print(f"  every room: precision {_ratio(t['tp'], t['pred'])}, recall "
               f"{_ratio(t['tp'], t['truth'])} ({t['tp']:.0f} matched, {t['pred']:.0f} found); "
               f"doorway recall {_ratio(t['doors_found'], t['doors'])}")
+        print(f"  every room by polygon IoU (floor under furniture included): precision "
+              f"{_ratio(t['poly_pred_tp'], t['pred'])}, recall "
+              f"{_ratio(t['poly_tp'], t['truth'])}")
         print(f"  rooms off open plans ({t['truth_closed']:.0f}): precision "
               f"{_ratio(t['pred_closed_tp'], t['pred_closed'])}, recall "
               f"{_ratio(t['tp_closed'], t['truth_closed'])}; doorway recall between them "

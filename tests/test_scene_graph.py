@@ -260,3 +260,33 @@ def test_the_graph_guards_its_nodes_and_says_what_changed():
         g.relate("obj_0", "obj_7", "near")
     with pytest.raises(ValueError):
         g.relate("obj_0", "obj_0", "near")
+
+
+def test_a_room_extends_over_its_furniture_to_its_walls_but_not_past_them():
+    """Two 4 m rooms on a 0.1 m grid, a 0.2 m wall between them with a 0.9 m doorway, and
+    in the left room a 2 m bed (low, occupied) against the shared wall: the bed is the left
+    room's, though the right room's floor lies 0.2 m behind the wall; each room reaches the
+    wall's middle; the free-floor masks stay free floor."""
+    from sysnav.grid import GridSpec
+    from sysnav.scene.rooms import RoomConfig, segment_rooms
+
+    grid = GridSpec(0.0, 0.0, 0.1, 44, 86)
+    occupied = np.zeros(grid.shape, dtype=bool)
+    top = np.zeros(grid.shape, dtype=np.float32)
+    occupied[[0, 1, -2, -1], :] = occupied[:, [0, 1, -2, -1]] = True
+    occupied[:, 42:44] = True
+    occupied[18:27, 42:44] = False
+    top[occupied] = 2.6
+    bed = np.zeros(grid.shape, dtype=bool)
+    bed[2:18, 22:42] = True
+    occupied |= bed
+    top[bed] = 0.5
+    free = ~occupied
+    seg = segment_rooms(free, occupied, top, grid, RoomConfig())
+    left, right = seg.labels[30, 10], seg.labels[30, 70]
+    assert left and right and left != right
+    assert not (seg.labels[bed]).any()
+    assert (seg.extent[bed] == left).all()
+    # The wall between them is shared out: each room's extent reaches its middle.
+    assert (seg.extent[5:15, 42] == left).all() and (seg.extent[5:15, 43] == right).all()
+    assert ((seg.extent == left) & free).sum() == (seg.labels == left).sum()

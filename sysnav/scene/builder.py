@@ -200,10 +200,7 @@ class SceneGraphBuilder:
             rr, cc = np.nonzero(fine[sub] == k)
             rr, cc = rr + sub[0].start + r0, cc + sub[1].start + c0
             node.mask = rr.astype(np.int64) * g.cols + cc
-            node.polygon = self._outline(rid, seg.labels[box_r, box_c] == k, GridSpec(
-                coarse.origin_x + box_c.start * coarse.resolution,
-                coarse.origin_y + box_r.start * coarse.resolution, coarse.resolution,
-                box_r.stop - box_r.start, box_c.stop - box_c.start))
+            node.polygon = self._outline(rid, *self._extent_box(seg.extent, k, coarse))
             node.area = area
             cxy = g.to_world(np.array([rr.mean()]), np.array([cc.mean()]))[0]
             node.centroid = (float(cxy[0]), float(cxy[1]))
@@ -225,6 +222,17 @@ class SceneGraphBuilder:
         self.graph.t = t
         self.new_rooms = new
         return new
+
+    @staticmethod
+    def _extent_box(extent: np.ndarray, k: int, coarse: GridSpec
+                    ) -> tuple[np.ndarray, GridSpec]:
+        """Room ``k``'s extent (its floor and the furniture on it) on its bounding box."""
+        rows = np.flatnonzero((extent == k).any(axis=1))
+        cols = np.flatnonzero((extent == k).any(axis=0))
+        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        return extent[r0:r1, c0:c1] == k, GridSpec(
+            coarse.origin_x + c0 * coarse.resolution, coarse.origin_y + r0 * coarse.resolution,
+            coarse.resolution, int(r1 - r0), int(c1 - c0))
 
     def _outline(self, rid: str, mask: np.ndarray, box: GridSpec) -> np.ndarray:
         """``mask_polygon`` of a room's coarse mask, traced again only when the mask or

@@ -8,6 +8,11 @@ Dilating the walls by more than half a door's width cuts the free space at every
 each remaining connected component seeds a room, and the seeds grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
 kept as the map grows by matching each new segmentation to the previous rooms by overlap.
+
+A room's mask is its free floor (where the robot plans); its extent is what its walls
+enclose: the free floor grown, without crossing a wall, over the furniture standing on it
+(a double bed and wardrobes cover a third of a real bedroom, whose free floor alone is a
+fragment of the room). Outlines are traced from the extent.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import numpy as np
 from scipy import ndimage
 from shapely.geometry import Polygon
 from skimage.measure import find_contours
+from skimage.segmentation import watershed
 
 from sysnav.grid import GridSpec
 
@@ -36,6 +42,7 @@ class RoomConfig:
 class Segmentation:
     labels: np.ndarray
     doors: dict[tuple[int, int], tuple[float, float]]
+    extent: np.ndarray | None = None
 
 
 def wall_mask(occupied: np.ndarray, top: np.ndarray, resolution: float,
@@ -60,7 +67,8 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
     cut = ndimage.distance_transform_edt(~walls) * res > cfg.door_half_width
     seeds, n = ndimage.label(free & cut)
     if n == 0:
-        return Segmentation(np.zeros(free.shape, dtype=np.int32), {})
+        empty = np.zeros(free.shape, dtype=np.int32)
+        return Segmentation(empty, {}, empty)
     sizes = ndimage.sum_labels(np.ones_like(seeds), seeds, index=np.arange(1, n + 1)) * res ** 2
     keep = np.flatnonzero(sizes >= cfg.min_seed_area) + 1
     seeds = np.where(np.isin(seeds, keep), seeds, 0)
@@ -87,7 +95,19 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
                 continue
             xy = grid.to_world(rr[sel], cc[sel]).mean(axis=0)
             doors[(int(p), int(q))] = (float(xy[0]), float(xy[1]))
-    return Segmentation(labels, doors)
+    return Segmentation(labels, doors, room_extent(labels, occupied & ~walls, walls))
+
+
+def room_extent(labels: np.ndarray, furniture: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """Each room's free floor grown over the ``furniture`` cells it touches, nearest room
+    first, never across a wall or unknown space (so a bed against a wall stays in its own
+    room, however near the next room's floor lies behind the wall); then over the walls
+    round it, which the rooms on either side share out, so that an outline reaches the
+    middle of its walls as a floor plan's does, a wardrobe taken for wall included."""
+    flat = np.zeros(labels.shape, dtype=np.uint8)
+    grown = watershed(flat, markers=labels, mask=(labels > 0) | furniture, connectivity=1)
+    return watershed(flat, markers=grown, mask=(grown > 0) | walls,
+                     connectivity=1).astype(np.int32)
 
 
 def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
