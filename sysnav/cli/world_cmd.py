@@ -17,6 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     gen.add_argument("--rooms", type=int, default=None,
                      help="room count (apartment 3-10, building 20-60; drawn from the seed "
                           "when omitted)")
+    gen.add_argument("--style", default="procedural", choices=["procedural", "realistic"],
+                     help="realistic: a hallway of doors, an open kitchen, furniture as "
+                          "lived in (apartments, 5-10 rooms; default: %(default)s)")
     gen.add_argument("--seed", type=int, required=True)
     gen.add_argument("--out", required=True, help="output .json file")
     gen.set_defaults(handler=_generate)
@@ -37,9 +40,10 @@ def _generate(args: argparse.Namespace) -> int:
     from sysnav.sim.world_io import save_world
 
     try:
-        world = generate_world(args.kind, args.seed, args.rooms)
+        world = generate_world(args.kind, args.seed, args.rooms, args.style)
     except ValueError as exc:
-        raise SysNavInputError(f"--rooms: {exc}") from None
+        option = "--style" if "style" in str(exc) or "only" in str(exc) else "--rooms"
+        raise SysNavInputError(f"{option}: {exc}") from None
     save_world(world, args.out)
     print(f"{args.out}: {world.name}, {len(world.rooms)} rooms, {world.floor_area():.0f} m2, "
           f"{len(world.doors)} doors, {len(world.objects)} objects")

@@ -38,6 +38,7 @@ class Suite:
     room_vocabulary: str = "home"
     embodiment: str = "wheeled"
     time_limit_s: float | None = None
+    world_style: str = "procedural"
 
     @property
     def key(self) -> str:
@@ -61,6 +62,12 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("habitat-profile", 1, "HM3D's six categories with Habitat's agent: discrete "
           "actions, pinhole RGB-D, 500 steps", "apartment", 25, 70000, 50, 71,
           HM3D_CATEGORIES, embodiment="habitat", time_limit_s=500.0),
+    # Homes drawn as real floor plans are: a hallway of doors, an open kitchen, furniture
+    # covering a quarter to two fifths of each bedroom; every episode starts in another
+    # room than its target's.
+    Suite("realistic", 1, "HM3D's six categories across rooms in 25 realistic furnished "
+          "apartments", "apartment", 25, 72000, 50, 73, HM3D_CATEGORIES,
+          difficulties=("hard",), world_style="realistic"),
 ]}
 
 
@@ -91,8 +98,10 @@ def materialise(suite: Suite, root: Path | None = None) -> Path:
     worlds = []
     for k in range(suite.worlds):
         seed = suite.world_seed + k
-        world = generate_world(suite.world_kind, seed)
-        ref = f"worlds/{suite.world_kind}-{seed}.json"
+        world = generate_world(suite.world_kind, seed, style=suite.world_style)
+        prefix = suite.world_kind if suite.world_style == "procedural" else \
+            f"{suite.world_style}-{suite.world_kind}"
+        ref = f"worlds/{prefix}-{seed}.json"
         save_world(world, tmp / ref)
         worlds.append((ref, world))
     eps = EpisodeMaker(suite.embodiment).make(worlds, suite.episodes, suite.episode_seed,

@@ -7,7 +7,7 @@ clearance), ``corner`` (a wall object pushed into a corner), and ``on`` (stands 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 Range = tuple[float, float]
 
@@ -255,8 +255,81 @@ BUILDING_RULES: dict[str, list[Rule]] = {
 }
 
 
-def rules_for(room_type: str, kind: str) -> list[Rule]:
-    """The furnishing rules of a room type in an ``apartment`` or a ``building``."""
+# Real homes' pieces (furniture makers' common sizes): double beds, wide wardrobes, long
+# kitchen runs, large sofas and tables; the other categories keep their sizes.
+REALISTIC_SIZES: dict[str, tuple[Range, Range]] = {
+    "bed": ((1.6, 1.8), (2.0, 2.1)), "wardrobe": ((1.6, 2.4), (0.58, 0.65)),
+    "counter": ((2.4, 3.6), (0.6, 0.65)), "sofa": ((2.0, 2.8), (0.9, 1.0)),
+    "table": ((1.4, 2.0), (0.85, 1.0)), "chest_of_drawers": ((1.0, 1.4), (0.45, 0.55)),
+    "tv_stand": ((1.6, 2.2), (0.4, 0.5)), "bookshelf": ((0.8, 1.6), (0.3, 0.4)),
+    "desk": ((1.4, 1.8), (0.7, 0.8)), "cabinet": ((0.8, 1.6), (0.4, 0.6)),
+}
+REALISTIC_CATEGORIES: dict[str, Category] = {
+    name: replace(cat, width=REALISTIC_SIZES[name][0], depth=REALISTIC_SIZES[name][1])
+    if name in REALISTIC_SIZES else cat for name, cat in CATEGORIES.items()}
+
+# A furnished home as lived in: every bedroom has its bed, wardrobes and nightstands, the
+# living room its sofa, chairs and dining set, the kitchen its runs and appliances.
+REALISTIC_RULES: dict[str, list[Rule]] = {
+    "living_room": [
+        _r("sofa", 1.0), _r("tv_stand", 0.95), _r("bookshelf", 0.7, (1, 2)),
+        _r("cabinet", 0.5), _r("coffee_table", 1.0), _r("armchair", 0.8, (1, 2)),
+        _r("table", 0.7, group="dining", chairs=(4, 6)), _r("plant", 0.8, (1, 2)),
+        _r("lamp", 0.6), _r("picture", 0.8, (1, 3)), _r("tv_monitor", 0.95, on="tv_stand"),
+        _r("cushion", 0.8, (1, 3), on="sofa armchair"), _r("vase", 0.4, on="coffee_table"),
+        _r("book", 0.5, (1, 2), on="coffee_table bookshelf"),
+        _r("cup", 0.4, on="coffee_table table"),
+    ],
+    "kitchen": [
+        _r("counter", 1.0, (2, 2)), _r("refrigerator", 1.0), _r("sink", 0.9), _r("oven", 0.9),
+        _r("dishwasher", 0.7), _r("cabinet", 0.6), _r("table", 0.4, group="dining",
+                                                      chairs=(2, 4)),
+        _r("trash_can", 0.7), _r("microwave", 0.9, on="counter"),
+        _r("kettle", 0.6, on="counter"), _r("toaster", 0.3, on="counter"),
+        _r("coffee_machine", 0.4, on="counter"), _r("bowl", 0.5, on="counter table"),
+        _r("cup", 0.6, (1, 2), on="counter table"), _r("bottle", 0.5, on="counter table"),
+    ],
+    "bedroom": [
+        _r("bed", 1.0), _r("wardrobe", 1.0, (1, 2)), _r("nightstand", 1.0, (2, 2)),
+        _r("chest_of_drawers", 0.6), _r("desk", 0.35, group="desk"), _r("tv_stand", 0.15),
+        _r("armchair", 0.2), _r("plant", 0.3), _r("picture", 0.6, (1, 2)), _r("mirror", 0.4),
+        _r("lamp", 0.8, on="nightstand"), _r("clothes", 0.4, on="bed chair"),
+        _r("cushion", 0.6, (1, 2), on="bed"), _r("book", 0.5, on="nightstand desk"),
+        _r("tv_monitor", 0.9, on="tv_stand"), _r("laptop", 0.4, on="desk"),
+    ],
+    "bathroom": [
+        _r("toilet", 1.0), _r("sink", 1.0), _r("bathtub", 0.6), _r("shower", 0.5),
+        _r("cabinet", 0.5), _r("washing_machine", 0.2), _r("trash_can", 0.6),
+        _r("towel", 0.9, (1, 2)), _r("mirror", 0.9),
+    ],
+    "office": [
+        _r("desk", 1.0, group="desk"), _r("bookshelf", 1.0, (1, 2)), _r("cabinet", 0.6),
+        _r("armchair", 0.3), _r("plant", 0.5), _r("trash_can", 0.5), _r("picture", 0.5),
+        _r("tv_monitor", 0.7, on="desk"), _r("laptop", 0.6, on="desk"),
+        _r("book", 0.7, (1, 3), on="desk bookshelf"), _r("cup", 0.4, on="desk"),
+    ],
+    "hallway": [
+        _r("chest_of_drawers", 0.5), _r("cabinet", 0.6), _r("seating", 0.3),
+        _r("plant", 0.3), _r("picture", 0.8, (1, 3)), _r("mirror", 0.5),
+        _r("vase", 0.3, on="chest_of_drawers cabinet"),
+    ],
+    "laundry": [
+        _r("washing_machine", 1.0), _r("dryer", 0.8), _r("sink", 0.5), _r("cabinet", 0.8),
+        _r("trash_can", 0.3), _r("clothes", 0.6, on="washing_machine dryer"),
+        _r("towel", 0.5),
+    ],
+}
+
+
+def rules_for(room_type: str, kind: str, style: str = "procedural") -> list[Rule]:
+    """The furnishing rules of a room type in an ``apartment`` or a ``building``, in the
+    generator's ``procedural`` style or the ``realistic`` one."""
+    if style == "realistic" and room_type in REALISTIC_RULES:
+        return REALISTIC_RULES[room_type]
     if kind == "building" and room_type in BUILDING_RULES:
         return BUILDING_RULES[room_type]
     return ROOM_RULES.get(room_type, [])
+
+
+def categories_for(style: str) -> dict[str, Category]:
+    return REALISTIC_CATEGORIES if style == "realistic" else CATEGORIES

@@ -19,7 +19,7 @@ from shapely.affinity import rotate, translate
 from shapely.geometry import Polygon, box
 
 from sysnav.grid import GridSpec
-from sysnav.sim.generator.catalog import CATEGORIES, Category, Rule, rules_for
+from sysnav.sim.generator.catalog import CATEGORIES, Category, Rule, categories_for, rules_for
 from sysnav.sim.raster import draw
 from sysnav.sim.world import Door, Room, World, WorldObject, solid_wall_footprints
 
@@ -146,11 +146,13 @@ class Furnisher:
     """Places objects room by room; all randomness comes from one generator."""
 
     def __init__(self, world: World, rng: np.random.Generator, kind: str,
-                 wall_clear: float) -> None:
+                 wall_clear: float, style: str = "procedural") -> None:
         self.world = world
         self.rng = rng
         self.kind = kind
         self.wall_clear = wall_clear
+        self.style = style
+        self.categories = categories_for(style)
 
     def _new_id(self) -> str:
         return f"obj_{len(self.world.objects)}"
@@ -235,7 +237,7 @@ class Furnisher:
 
     def _chair_facing(self, space: RoomSpace, anchor: WorldObject, local: tuple[float, float],
                       facing_yaw: float) -> None:
-        cat = CATEGORIES["chair"]
+        cat = self.categories["chair"]
         size = self._size(cat)
         c, s = math.cos(anchor.yaw), math.sin(anchor.yaw)
         x = anchor.center[0] + c * local[0] - s * local[1]
@@ -243,7 +245,7 @@ class Furnisher:
         self._try_add(space, self._make(space, cat, x, y, 0.0, size, facing_yaw))
 
     def _dining(self, space: RoomSpace, rule: Rule) -> None:
-        cat = CATEGORIES[rule.category]
+        cat = self.categories[rule.category]
         table = self._free(space, cat, self._size(cat, rule.scale), margin=0.75)
         if table is None:
             return
@@ -261,7 +263,7 @@ class Furnisher:
                 placed += 1
 
     def _desk(self, space: RoomSpace, rule: Rule, on_wall: bool) -> None:
-        cat = CATEGORIES[rule.category]
+        cat = self.categories[rule.category]
         size = self._size(cat)
         desk = (self._against_wall(space, cat, size, 0.0, False) if on_wall
                 else self._free(space, cat, size, margin=0.8))
@@ -291,11 +293,11 @@ class Furnisher:
         space = RoomSpace.build(self.world, room, self.wall_clear)
         if space.inner.is_empty:
             return
-        rules = sorted(rules_for(room.type, self.kind), key=_phase)
+        rules = sorted(rules_for(room.type, self.kind, self.style), key=_phase)
         for rule in rules:
             if self.rng.random() >= rule.p:
                 continue
-            cat = CATEGORIES[rule.category]
+            cat = self.categories[rule.category]
             for _ in range(int(self.rng.integers(rule.count[0], rule.count[1] + 1))):
                 if rule.group == "dining":
                     self._dining(space, rule)
@@ -312,7 +314,13 @@ class Furnisher:
                 elif cat.mode == "free":
                     self._free(space, cat, self._size(cat))
                 else:
-                    self._against_wall(space, cat, self._size(cat), 0.0, cat.mode == "corner")
+                    placed = self._against_wall(space, cat, self._size(cat), 0.0,
+                                                cat.mode == "corner")
+                    if placed is None and self.style == "realistic" and rule.p >= 1.0:
+                        # What every such room has comes in a smaller size too (a single
+                        # bed, a narrower wardrobe) when the large one does not fit.
+                        self._against_wall(space, cat, self._size(cat, 0.65), 0.0,
+                                           cat.mode == "corner")
 
 
 def _phase(rule: Rule) -> int:
@@ -328,7 +336,8 @@ def _phase(rule: Rule) -> int:
     return 0
 
 
-def furnish(world: World, rng: np.random.Generator, kind: str, wall_clear: float) -> None:
-    furnisher = Furnisher(world, rng, kind, wall_clear)
+def furnish(world: World, rng: np.random.Generator, kind: str, wall_clear: float,
+            style: str = "procedural") -> None:
+    furnisher = Furnisher(world, rng, kind, wall_clear, style)
     for room in world.rooms:
         furnisher.furnish_room(room)

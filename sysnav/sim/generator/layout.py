@@ -45,10 +45,15 @@ class Rect:
 
 @dataclass
 class Link:
+    """A door (or a wall-wide ``opening``) between rooms ``a`` and ``b``; ``width`` sets an
+    opening narrower than its wall (a hallway's end), ``corner`` puts a door by a corner."""
+
     a: int
     b: int
     kind: str = "door"
     count: int = 1
+    width: float | None = None
+    corner: bool = False
 
 
 @dataclass
@@ -196,14 +201,17 @@ def plan_to_structure(plan: Plan, rng: np.random.Generator, wall_height: float
         ids = [f"room_{key[0]}", f"room_{key[1]}"]
         yaw = math.pi / 2 if s.axis == "x" else 0.0
         if link.kind == "opening":
-            width = round(s.length - 0.6, 3)
+            width = round(link.width if link.width is not None else s.length - 0.6, 3)
             centres = [(s.lo + s.hi) / 2]
             height = wall_height
         else:
             width, height = plan.door_width, 2.05
-            margin = width / 2 + 0.35
-            slots = _door_slots(rng, s.lo + margin, s.hi - margin, link.count, width + 0.6)
-            centres = slots
+            margin = width / 2 + (0.15 if link.corner else 0.35)
+            if link.corner and link.count == 1:
+                centres = [snap(s.lo + margin if rng.random() < 0.5 else s.hi - margin, 0.05)]
+            else:
+                centres = _door_slots(rng, s.lo + margin, s.hi - margin, link.count,
+                                      width + 0.6)
         for c in centres:
             c = round(c, 3)
             centre = (s.coord, c) if s.axis == "x" else (c, s.coord)
@@ -354,6 +362,68 @@ def _try_apartment(rng: np.random.Generator, n_rooms: int) -> Plan | None:
         if rng.random() < 0.3:
             links.append(Link(a, b))
     plan.links = links
+    return plan
+
+
+REALISTIC_SIDE_EXTRA = ["bedroom", "office", "bedroom", "laundry", "bathroom", "bedroom"]
+_SIDE_WIDTH = {"bedroom": (2.9, 4.2), "bathroom": (1.8, 2.6), "laundry": (1.7, 2.3),
+               "office": (2.5, 3.4)}
+
+
+def realistic_apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
+    """A flat as real ones are drawn: a hallway with a door every few metres (bedrooms,
+    bathrooms, a study, a laundry; doors by the corners) that ends in a doorway to an
+    L-shaped living room, the kitchen open to it (or behind a door), rooms of real sizes."""
+    if not 5 <= n_rooms <= 10:
+        raise ValueError(f"realistic apartments have 5 to 10 rooms, not {n_rooms}")
+    hall_w = snap(float(rng.uniform(1.1, 1.5)))
+    depth_s, depth_n = (snap(float(rng.uniform(3.0, 4.4))) for _ in range(2))
+    side = n_rooms - 3
+    types = ["bedroom", "bathroom"] + [str(t) for t in rng.permutation(REALISTIC_SIDE_EXTRA)]
+    types = [str(t) for t in rng.permutation(types[:side])]
+    widths = [float(rng.uniform(*_SIDE_WIDTH[t])) for t in types]
+    # Each room to the band with less frontage so far, widest first, so that both bands
+    # come out nearly as long and stretching them to one length keeps the rooms' sizes.
+    bands: list[tuple[list[str], list[float]]] = [([], []), ([], [])]
+    for k in sorted(range(side), key=lambda k: -widths[k]):
+        band = bands[int(sum(bands[0][1]) > sum(bands[1][1]))]
+        band[0].append(types[k])
+        band[1].append(widths[k])
+    for band_types, band_widths in bands:
+        order = rng.permutation(len(band_types))
+        band_types[:] = [band_types[k] for k in order]
+        band_widths[:] = [band_widths[k] for k in order]
+    length = snap(max(sum(w) for _, w in bands))
+    live_w = snap(float(rng.uniform(4.2, 6.0)))
+    kitchen_w = snap(float(rng.uniform(2.6, min(3.6, live_w - 1.6))))
+    y_hall, y_north = depth_s, snap(depth_s + hall_w)
+    top = snap(y_north + depth_n)
+    cells = [Rect(0.0, 0.0, live_w, y_north), Rect(kitchen_w, y_north, live_w, top),
+             Rect(0.0, y_north, kitchen_w, top), Rect(live_w, y_hall, live_w + length, y_north)]
+    cell_room = [0, 0, 1, 2]
+    room_types = ["living_room", "kitchen", "hallway"]
+    links = [Link(0, 1, "opening", width=round(min(kitchen_w, depth_n) - 0.6, 3))
+             if rng.random() < 0.6 else Link(0, 1, corner=True),
+             Link(0, 2, "opening", width=snap(float(rng.uniform(0.9, 1.0)), 0.05))]
+    for (band_types, band_widths), (lo, hi) in zip(bands, [(0.0, y_hall), (y_north, top)]):
+        if not band_types:
+            continue
+        scale = length / sum(band_widths)
+        x = live_w
+        for k, (t, w) in enumerate(zip(band_types, band_widths)):
+            x1 = live_w + length if k == len(band_types) - 1 else snap(x + w * scale)
+            cells.append(Rect(x, lo, x1, hi))
+            cell_room.append(len(room_types))
+            room_types.append(t)
+            links.append(Link(2, len(room_types) - 1, corner=bool(rng.random() < 0.7)))
+            x = x1
+    plan = Plan(cells, cell_room, room_types, links)
+    adj = room_adjacency(plan)
+    for link in links:
+        key = (min(link.a, link.b), max(link.a, link.b))
+        if link.kind == "door" and not any(can_host_door(s, plan.door_width)
+                                           for s in adj.get(key, [])):
+            raise RuntimeError(f"a door between rooms {key} does not fit")
     return plan
 
 
