@@ -366,7 +366,7 @@ def _try_apartment(rng: np.random.Generator, n_rooms: int) -> Plan | None:
 
 
 REALISTIC_SIDE_EXTRA = ["bedroom", "office", "bedroom", "laundry", "bathroom", "bedroom"]
-_SIDE_WIDTH = {"bedroom": (2.9, 4.2), "bathroom": (1.8, 2.6), "laundry": (1.7, 2.3),
+_SIDE_WIDTH = {"bedroom": (2.9, 4.2), "bathroom": (1.9, 2.6), "laundry": (1.9, 2.3),
                "office": (2.5, 3.4)}
 
 
@@ -376,6 +376,14 @@ def realistic_apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
     L-shaped living room, the kitchen open to it (or behind a door), rooms of real sizes."""
     if not 5 <= n_rooms <= 10:
         raise ValueError(f"realistic apartments have 5 to 10 rooms, not {n_rooms}")
+    for _ in range(50):
+        plan = _try_realistic(rng, n_rooms)
+        if plan is not None:
+            return plan
+    raise RuntimeError(f"could not lay out a realistic apartment of {n_rooms} rooms")
+
+
+def _try_realistic(rng: np.random.Generator, n_rooms: int) -> Plan | None:
     hall_w = snap(float(rng.uniform(1.1, 1.5)))
     depth_s, depth_n = (snap(float(rng.uniform(3.0, 4.4))) for _ in range(2))
     side = n_rooms - 3
@@ -423,7 +431,7 @@ def realistic_apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
         key = (min(link.a, link.b), max(link.a, link.b))
         if link.kind == "door" and not any(can_host_door(s, plan.door_width)
                                            for s in adj.get(key, [])):
-            raise RuntimeError(f"a door between rooms {key} does not fit")
+            return None
     return plan
 
 
