@@ -33,9 +33,10 @@ class AgentConfig:
     """The agent's own clocks and patience (the modules' parameters are beside it).
     ``pace``: at most one heavy job a step (a panorama's fusion, the scene graph's update, a
     periodic plan or replan); the others that fall due wait a step or two, which halves the
-    slowest steps of a robot's scan loop."""
+    slowest steps of a robot's scan loop; none waits more than ``pace_wait`` seconds."""
 
     pace: bool = True
+    pace_wait: float = 0.3
     graph_period: float = 1.0
     rooms_period: float = 1.0
     plan_period: float = 2.0

@@ -100,7 +100,7 @@ class SysNavAgent:
         self.target: str | None = None
         self.stop_reason = None
         self.look = LookAround()
-        self.plan_clock = PlanClock(pace=cfg.agent.pace)
+        self.plan_clock = PlanClock(pace=cfg.agent.pace, max_wait=cfg.agent.pace_wait)
         self._graph_at = -1e9
         self._rooms_at = -1e9
 
@@ -184,8 +184,7 @@ class SysNavAgent:
                 self.mid.on_panorama(obs)
                 if self.look.pending < 0:
                     self.look.pending = self._look_around_turns()
-        if obs.t - self._graph_at >= self.config.agent.graph_period and (
-                self._graph_at == -1e9 or not self.plan_clock.busy):
+        if obs.t - self._graph_at >= self.config.agent.graph_period + self.plan_clock.wait():
             self._update_graph(obs, here)
             self.plan_clock.heavy()
         mode = self.mode
@@ -340,4 +339,4 @@ class SysNavAgent:
     def _drive(self, obs: Observation) -> Command:
         parts = self.parts
         return parts.nav.step(obs.pose, parts.perception.map, obs.t, obs.bumped,
-                              parts.perception.scan, defer_replan=self.plan_clock.busy)
+                              parts.perception.scan, replan_wait=self.plan_clock.wait())

@@ -221,12 +221,12 @@ class BaseAutonomy:
                      np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
 
     def step(self, pose: Pose, occ: OccupancyMap, t: float, bumped: bool = False,
-             scan: np.ndarray | None = None, defer_replan: bool = False) -> Command:
+             scan: np.ndarray | None = None, replan_wait: float = 0.0) -> Command:
         """One control step toward the waypoint (a zero command when idle, reached or stuck).
 
         ``scan`` (the latest registered LiDAR points) makes the local check as precise as the
-        sensor; without it the map's occupied cells are used. ``defer_replan`` lets a
-        periodic replan that falls due now wait a step (a new waypoint is planned at once)."""
+        sensor; without it the map's occupied cells are used. ``replan_wait``: how long past
+        its time a periodic replan may wait (a new waypoint is planned at once)."""
         self._sense(scan, occ, pose)
         if self.waypoint is None or self.status in (NavStatus.IDLE, NavStatus.REACHED,
                                                     NavStatus.STUCK):
@@ -247,8 +247,7 @@ class BaseAutonomy:
                 t, self._remaining(pose) if self.path is not None and len(self.path) >= 2
                 else None):
             return self._recover(pose, occ, t)
-        if self.path is None or (t - self._planned_at >= self.config.replan_period
-                                 and not defer_replan):
+        if self.path is None or t - self._planned_at >= self.config.replan_period + replan_wait:
             self._replan(occ, pose, t)
             if self.path is None:
                 self._failed_plans += 1

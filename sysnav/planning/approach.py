@@ -48,18 +48,27 @@ class PlanClock:
     """When the agent last planned; shared by exploring and approaching, so that a plan
     made in one mode holds for ``plan_period`` in the next. ``busy`` marks a step that
     already did heavy work (a panorama, the scene graph): a plan that merely fell due then
-    waits a step, so that periodic jobs do not pile onto one step; an expired plan (an
-    event asked for it) does not wait."""
+    waits, at most ``max_wait`` past its time, so that periodic jobs do not pile onto one
+    step; an expired plan (an event asked for it) does not wait. Where every step brings a
+    panorama (a camera's frame each step, the Habitat profile) nothing is spread: there is
+    no quieter step to move to."""
 
     at: float = -1e9
     pace: bool = True
+    max_wait: float = 0.3
     busy: bool = False
+    _heavy_before: bool = False
+
+    def wait(self) -> float:
+        """How long past its time a job that falls due now may wait."""
+        return self.max_wait if self.busy else 0.0
 
     def due(self, t: float, period: float) -> bool:
-        return self.at == -1e9 or (t - self.at >= period and not self.busy)
+        return self.at == -1e9 or t - self.at >= period + self.wait()
 
     def new_step(self, heavy: bool) -> None:
-        self.busy = self.pace and heavy
+        self.busy = self.pace and heavy and not self._heavy_before
+        self._heavy_before = heavy
 
     def heavy(self) -> None:
         """This step did heavy work: what merely falls due waits for the next."""
@@ -112,7 +121,7 @@ class TargetApproach:
             self._closest = (gap, obs.t)
         elif obs.t - self._closest[1] > self.patience:
             return Step(Outcome.PUT_OFF, Command(), "no progress")
-        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, scan, defer_replan=clock.busy)
+        cmd = nav.step(obs.pose, occ, obs.t, obs.bumped, scan, replan_wait=clock.wait())
         if nav.status is NavStatus.REACHED and not self.final:
             clock.expire()
             return Step(Outcome.MOVING, Command())
