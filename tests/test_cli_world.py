@@ -53,6 +53,15 @@ def test_bad_options_exit_2(tmp_path):
     res = run_cli("world", "generate", "--kind", "apartment", "--rooms", "40", "--seed", "1",
                   "--out", "x.json", cwd=tmp_path)
     assert res.returncode == 2 and "--rooms" in res.stderr
+    res = run_cli("world", "generate", "--kind", "building", "--style", "realistic", "--seed",
+                  "1", "--out", "x.json", cwd=tmp_path)
+    assert res.returncode == 2 and "--style" in res.stderr and "apartments only" in res.stderr
+    res = run_cli("world", "generate", "--kind", "apartment", "--style", "realistic",
+                  "--rooms", "3", "--seed", "1", "--out", "x.json", cwd=tmp_path)
+    assert res.returncode == 2 and "--rooms" in res.stderr and "5 to 10" in res.stderr
+    res = run_cli("world", "generate", "--kind", "apartment", "--style", "realistic",
+                  "--seed", "1", "--out", "r.json", cwd=tmp_path)
+    assert res.returncode == 0 and "realistic-apartment" in res.stdout
     res = run_cli("world", "render", str(tmp_path / "missing.json"), "--out", "x.png",
                   cwd=tmp_path)
     assert res.returncode == 2 and "no such file" in res.stderr
