@@ -152,8 +152,8 @@ def test_the_seen_cells_grow_by_a_sorted_merge_equal_to_a_union():
 
 
 def _heavy_steps(pace: bool, seconds: float = 15.0) -> list[set[str]]:
-    """The heavy jobs of each step of the demo episode: a panorama, the scene graph's update,
-    a replan of the global path."""
+    """The heavy jobs of each step of the demo episode (a panorama, the scene graph's update,
+    a replan of the global path) and the mode the step began in."""
     from sysnav.agents.config import SysNavConfig
     from sysnav.eval.assemble import EvalSettings, assemble
     from sysnav.eval.episodes import demo_episode
@@ -183,6 +183,7 @@ def _heavy_steps(pace: bool, seconds: float = 15.0) -> list[set[str]]:
         jobs.clear()
         if obs.panorama is not None:
             jobs.add("panorama")
+        jobs.add(str(agent.mode))
         cmd = agent.act(obs)
         steps.append(set(jobs))
         if cmd.stop:
@@ -192,13 +193,20 @@ def _heavy_steps(pace: bool, seconds: float = 15.0) -> list[set[str]]:
 
 
 def test_heavy_work_is_paced_one_job_a_step_and_still_done_every_second():
+    from sysnav.agents.protocol import Mode
+
     paced, unpaced = _heavy_steps(True), _heavy_steps(False)
+    explore = str(Mode.EXPLORE)
     panoramas = sum("panorama" in s for s in paced)
-    assert panoramas >= 14
+    assert panoramas >= 14 and sum(explore in s for s in paced) >= 100
     # Unpaced, the scene graph's update and the replans fall on the panorama's step.
     assert sum({"panorama", "graph"} <= s for s in unpaced) >= 0.8 * panoramas
-    # Paced, after the first step no panorama shares its step with the graph's update, and
-    # the graph is still updated about once a panorama.
-    assert not any({"panorama", "graph"} <= s for s in paced[1:])
+    # Paced, while exploring no panorama after the first shares its step with the graph's
+    # update (approaching, the graph does not wait: the stop is decided on it), and the
+    # graph is still updated about once a panorama.
+    assert not any({"panorama", "graph", explore} <= s for s in paced[1:])
     assert sum("graph" in s for s in paced) >= 0.9 * panoramas
-    assert sum(len(s) > 1 for s in paced[1:]) < sum(len(s) > 1 for s in unpaced[1:]) / 2
+
+    def piled(steps):
+        return sum(len(s - {str(m) for m in Mode}) > 1 for s in steps[1:])
+    assert piled(paced) < piled(unpaced) / 2

@@ -32,10 +32,14 @@ from sysnav.scene.builder import SceneConfig
 class AgentConfig:
     """The agent's own clocks and patience (the modules' parameters are beside it).
     ``pace``: at most one heavy job a step (a panorama's fusion, the scene graph's update, a
-    periodic plan or replan); the others that fall due wait a step or two, which halves the
-    slowest steps of a robot's scan loop; none waits more than ``pace_wait`` seconds."""
+    periodic plan or replan); the others that fall due wait a step or two, which cuts the
+    slowest steps of a robot's scan loop by a third; none waits more than ``pace_wait``
+    seconds, and the scene graph does not wait while a target is approached or confirmed
+    (the stop is decided on it). Off by default: paced, the constrained goals lost three
+    successes in 50 (stops decided on a graph a step old, before that exemption), and the
+    exemption is not measured yet."""
 
-    pace: bool = True
+    pace: bool = False
     pace_wait: float = 0.3
     graph_period: float = 1.0
     rooms_period: float = 1.0

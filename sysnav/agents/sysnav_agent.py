@@ -184,7 +184,9 @@ class SysNavAgent:
                 self.mid.on_panorama(obs)
                 if self.look.pending < 0:
                     self.look.pending = self._look_around_turns()
-        if obs.t - self._graph_at >= self.config.agent.graph_period + self.plan_clock.wait():
+        deciding = self.mode in (Mode.APPROACH, Mode.CONFIRM)
+        wait = 0.0 if deciding else self.plan_clock.wait()
+        if obs.t - self._graph_at >= self.config.agent.graph_period + wait:
             self._update_graph(obs, here)
             self.plan_clock.heavy()
         mode = self.mode
