@@ -39,11 +39,12 @@ def _generate(args: argparse.Namespace) -> int:
     from sysnav.sim.generator import generate_world
     from sysnav.sim.world_io import save_world
 
+    if args.style == "realistic" and args.kind != "apartment":
+        raise SysNavInputError("--style realistic: the realistic style draws apartments only")
     try:
         world = generate_world(args.kind, args.seed, args.rooms, args.style)
     except ValueError as exc:
-        option = "--style" if "style" in str(exc) or "only" in str(exc) else "--rooms"
-        raise SysNavInputError(f"{option}: {exc}") from None
+        raise SysNavInputError(f"--rooms: {exc}") from None
     save_world(world, args.out)
     print(f"{args.out}: {world.name}, {len(world.rooms)} rooms, {world.floor_area():.0f} m2, "
           f"{len(world.doors)} doors, {len(world.objects)} objects")

@@ -54,7 +54,7 @@ class PlanClock:
     no quieter step to move to."""
 
     at: float = -1e9
-    pace: bool = True
+    pace: bool = False
     max_wait: float = 0.3
     busy: bool = False
     _heavy_before: bool = False

@@ -183,6 +183,7 @@ class SceneGraphBuilder:
         # Per-room work on each room's bounding box: scanning the whole map once per room
         # was most of an update in a 40-room building.
         boxes = ndimage.find_objects(seg.labels)
+        extents = ndimage.find_objects(seg.extent)
         for k, j in match.items():
             area = float(sizes[k]) * g.resolution ** 2
             if area < self.config.rooms.min_room_area:
@@ -200,7 +201,11 @@ class SceneGraphBuilder:
             rr, cc = np.nonzero(fine[sub] == k)
             rr, cc = rr + sub[0].start + r0, cc + sub[1].start + c0
             node.mask = rr.astype(np.int64) * g.cols + cc
-            node.polygon = self._outline(rid, *self._extent_box(seg.extent, k, coarse))
+            er, ec = extents[k - 1]
+            node.polygon = self._outline(rid, seg.extent[er, ec] == k, GridSpec(
+                coarse.origin_x + ec.start * coarse.resolution,
+                coarse.origin_y + er.start * coarse.resolution, coarse.resolution,
+                er.stop - er.start, ec.stop - ec.start))
             node.area = area
             cxy = g.to_world(np.array([rr.mean()]), np.array([cc.mean()]))[0]
             node.centroid = (float(cxy[0]), float(cxy[1]))
@@ -222,17 +227,6 @@ class SceneGraphBuilder:
         self.graph.t = t
         self.new_rooms = new
         return new
-
-    @staticmethod
-    def _extent_box(extent: np.ndarray, k: int, coarse: GridSpec
-                    ) -> tuple[np.ndarray, GridSpec]:
-        """Room ``k``'s extent (its floor and the furniture on it) on its bounding box."""
-        rows = np.flatnonzero((extent == k).any(axis=1))
-        cols = np.flatnonzero((extent == k).any(axis=0))
-        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-        return extent[r0:r1, c0:c1] == k, GridSpec(
-            coarse.origin_x + c0 * coarse.resolution, coarse.origin_y + r0 * coarse.resolution,
-            coarse.resolution, int(r1 - r0), int(c1 - c0))
 
     def _outline(self, rid: str, mask: np.ndarray, box: GridSpec) -> np.ndarray:
         """``mask_polygon`` of a room's coarse mask, traced again only when the mask or

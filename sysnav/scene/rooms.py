@@ -42,7 +42,7 @@ class RoomConfig:
 class Segmentation:
     labels: np.ndarray
     doors: dict[tuple[int, int], tuple[float, float]]
-    extent: np.ndarray | None = None
+    extent: np.ndarray
 
 
 def wall_mask(occupied: np.ndarray, top: np.ndarray, resolution: float,
