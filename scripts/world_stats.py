@@ -1,8 +1,8 @@
 """Room sizes, furniture floor coverage and doors per room of generated apartments, by room
 type, for a generator style: what to hold against real homes' statistics.
 
-Coverage is the share of a room's floor under furniture standing on it (objects below 1 m
-from the floor, not on a support), as a robot's map sees it.
+Coverage is ``World.floor_coverage``: the share of a room's floor under furniture standing
+on it (objects below 1 m from the floor, not on a support), as a robot's map sees it.
 
 Run: ``python scripts/world_stats.py [--style realistic] [--worlds 50] [--seed 5000]``.
 """
@@ -13,22 +13,8 @@ import argparse
 from collections import defaultdict
 
 import numpy as np
-import shapely
 
 from sysnav.sim.generator import generate_world
-from sysnav.sim.world import Room, World
-
-
-def floor_coverage(world: World, room: Room | None = None) -> float:
-    """The share of ``room``'s floor (the whole home's without one) under furniture."""
-    feet = [o.footprint() for o in world.objects
-            if o.support is None and o.bottom < 1.0 and (room is None or o.room == room.id)]
-    if not feet:
-        return 0.0
-    under = shapely.union_all(feet)
-    if room is None:
-        return under.area / world.floor_area()
-    return under.intersection(room.shape).area / room.shape.area
 
 
 def _span(v: list[float], fmt: str) -> str:
@@ -48,10 +34,10 @@ def main() -> None:
     homes = []
     for k in range(args.worlds):
         world = generate_world("apartment", args.seed + k, style=args.style)
-        homes.append(floor_coverage(world))
+        homes.append(world.floor_coverage())
         for r in world.rooms:
             area[r.type].append(r.shape.area)
-            cover[r.type].append(floor_coverage(world, r))
+            cover[r.type].append(world.floor_coverage(r))
             doors[r.type].append(sum(r.id in d.rooms for d in world.doors))
     print(f"{args.worlds} {args.style} apartments: floor under furniture {_span(homes, '.2f')} "
           f"(median, 10th-90th percentile)")

@@ -161,13 +161,6 @@ def test_room_count_is_honoured_and_bounded():
         generate_world("castle", 3)
 
 
-def _floor_coverage(world: World, room) -> float:
-    feet = [o.footprint() for o in world.objects
-            if o.room == room.id and o.support is None and o.bottom < 1.0]
-    return shapely.union_all(feet).intersection(room.shape).area / room.shape.area if feet \
-        else 0.0
-
-
 @pytest.mark.xdist_group("generated_worlds")
 def test_realistic_homes_have_a_hallway_of_doors_and_furniture_as_lived_in():
     worlds = [generate_world("apartment", 5000 + k, style="realistic") for k in range(6)]
@@ -185,18 +178,17 @@ def test_realistic_homes_have_a_hallway_of_doors_and_furniture_as_lived_in():
         assert {"living_room", "kitchen", "bedroom", "bathroom"} <= set(types)
         living = next(r for r in world.rooms if r.type == "living_room")
         assert len(living.polygon) == 6  # L-shaped round the kitchen
-        bedrooms += [_floor_coverage(world, r) for r in world.rooms if r.type == "bedroom"]
+        bedrooms += [world.floor_coverage(r) for r in world.rooms if r.type == "bedroom"]
         for r in world.rooms:
             if r.type == "bedroom":
                 assert {"bed", "wardrobe"} <= {o.category for o in world.objects
                                                if o.room == r.id}
     # Real bedrooms: a double bed, wardrobes and nightstands cover a quarter to two fifths.
     assert 0.25 <= float(np.median(bedrooms)) <= 0.45
-    assert float(np.median([_floor_coverage(w, r) for w in worlds for r in w.rooms
-                            if r.type == "bedroom"])) > float(np.median([
-                                _floor_coverage(w, r) for k in range(6)
-                                for w in [generate_world("apartment", 5000 + k)]
-                                for r in w.rooms if r.type == "bedroom"] or [1.0]))
+    procedural = [w.floor_coverage(r) for w in (generate_world("apartment", 5000 + k)
+                                                 for k in range(6))
+                  for r in w.rooms if r.type == "bedroom"]
+    assert len(procedural) >= 3 and np.median(bedrooms) > np.median(procedural)
     again = generate_world("apartment", 5000, style="realistic")
     assert json.dumps(world_to_dict(again)) == json.dumps(world_to_dict(worlds[0]))
     with pytest.raises(ValueError, match="apartments only"):

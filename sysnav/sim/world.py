@@ -145,6 +145,19 @@ class World:
     def floor_area(self) -> float:
         return float(sum(r.shape.area for r in self.rooms))
 
+    def floor_coverage(self, room: Room | None = None) -> float:
+        """The share of ``room``'s floor (the whole home's without one) under furniture
+        standing on it (objects below 1 m from the floor, not on a support), as a robot's
+        map sees it."""
+        feet = [o.footprint() for o in self.objects
+                if o.support is None and o.bottom < 1.0 and (room is None or o.room == room.id)]
+        if not feet:
+            return 0.0
+        under = shapely.union_all(feet)
+        if room is None:
+            return float(under.area / self.floor_area())
+        return float(under.intersection(room.shape).area / room.shape.area)
+
     def room_at(self, x: float, y: float) -> str | None:
         """The id of the room whose polygon holds the point, or None."""
         pt = shapely.Point(x, y)
