@@ -270,13 +270,18 @@ _SIZE_RANK = {"living_room": 6, "dining_room": 4, "kitchen": 3.5, "bedroom": 4.5
               "hallway": 2, "laundry": 1, "bathroom": 1.5}
 
 
-def apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
-    """A flat or house of ``n_rooms`` rooms, with L-shaped rooms and open-plan spaces."""
+def _first_plan(attempt, rng: np.random.Generator, n_rooms: int, what: str) -> Plan:
+    """The first of up to 50 drawn plans that ``attempt`` does not reject (None)."""
     for _ in range(50):
-        plan = _try_apartment(rng, n_rooms)
+        plan = attempt(rng, n_rooms)
         if plan is not None:
             return plan
-    raise RuntimeError(f"could not lay out an apartment of {n_rooms} rooms")
+    raise RuntimeError(f"could not lay out {what} of {n_rooms} rooms")
+
+
+def apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
+    """A flat or house of ``n_rooms`` rooms, with L-shaped rooms and open-plan spaces."""
+    return _first_plan(_try_apartment, rng, n_rooms, "an apartment")
 
 
 def _try_apartment(rng: np.random.Generator, n_rooms: int) -> Plan | None:
@@ -376,11 +381,7 @@ def realistic_apartment_plan(rng: np.random.Generator, n_rooms: int) -> Plan:
     L-shaped living room, the kitchen open to it (or behind a door), rooms of real sizes."""
     if not 5 <= n_rooms <= 10:
         raise ValueError(f"realistic apartments have 5 to 10 rooms, not {n_rooms}")
-    for _ in range(50):
-        plan = _try_realistic(rng, n_rooms)
-        if plan is not None:
-            return plan
-    raise RuntimeError(f"could not lay out a realistic apartment of {n_rooms} rooms")
+    return _first_plan(_try_realistic, rng, n_rooms, "a realistic apartment")
 
 
 def _try_realistic(rng: np.random.Generator, n_rooms: int) -> Plan | None:
