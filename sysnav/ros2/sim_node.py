@@ -86,16 +86,12 @@ class Snapshot:
 
 @dataclass
 class Scoring:
-    """One goal's episode: where the robot was when it was given, and the counters then."""
+    """One goal's episode: the world when it was given (where the robot was, the counters)."""
 
     goal: str
     index: int
     target_ids: list[str]
-    start: Pose
-    t0: float
-    path0: float
-    collisions0: int
-    steps0: int
+    start: Snapshot
     shortest: float
 
 
@@ -172,12 +168,10 @@ class SimNode(Node):
         if not targets:
             self.get_logger().warning(f"no instance in the world satisfies {text!r}; scored "
                                       f"as a search that cannot succeed")
-        scorer = self._scorer(targets)
-        start = self.sim.true_pose
+        start = self.history[-1]
         self.goal = text
-        self.scoring = Scoring(text, len(self.results) + 1, targets, start, self.sim.t,
-                               self.sim.path_length, self.sim.collisions, self.sim.steps,
-                               scorer.shortest_path(start))
+        self.scoring = Scoring(text, len(self.results) + 1, targets, start,
+                               self._scorer(targets).shortest_path(start.pose))
 
     def _scorer(self, targets: list[str]) -> EpisodeScorer:
         key = tuple(targets)
@@ -231,8 +225,8 @@ class SimNode(Node):
         if reason == "stopped":
             success = self._scorer(s.target_ids).check(at.pose).success
             reason = "success" if success else "wrong_object"
-        length = at.path - s.path0
-        elapsed = at.t - s.t0
+        length = at.path - s.start.path
+        elapsed = at.t - s.start.t
         finite = math.isfinite(s.shortest)
         res = EpisodeResult(f"ros2-{s.index:04d}", "sysnav", s.goal, None)
         res.success = bool(success)
@@ -245,8 +239,8 @@ class SimNode(Node):
         counts = answer if "reasoner_calls" in answer else self.status
         res.reasoner_calls = int(counts.get("reasoner_calls", 0))
         res.reasoner_calls_by_kind = dict(counts.get("reasoner_calls_by_kind", {}))
-        res.collisions = at.collisions - s.collisions0
-        res.steps = at.steps - s.steps0
+        res.collisions = at.collisions - s.start.collisions
+        res.steps = at.steps - s.start.steps
         out = res.to_dict()
         out["follow"] = self.config.follow
         out["latency"] = self.status.get("latency")
@@ -346,7 +340,7 @@ class SimNode(Node):
                 executor.spin_once(timeout_sec=min(deadline - now, 0.02))
             if self.finished:
                 break
-            if self.scoring is not None and self.sim.t - self.scoring.t0 >= cfg.time_limit:
+            if self.scoring is not None and self.sim.t - self.scoring.start.t >= cfg.time_limit:
                 self._finish("time_limit")
                 if self.finished:
                     break
