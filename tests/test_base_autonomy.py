@@ -159,6 +159,21 @@ def test_the_local_planner_creeps_through_a_gap_only_when_it_clears_the_squeeze_
             assert clearance >= body.radius + planner.cfg.squeeze_margin - 1e-9
 
 
+def test_a_goal_nearer_than_one_step_in_front_of_a_counter_is_driven_to():
+    """Constraints episode 0026: an approach pose 0.44 m in front of a kitchen counter (a
+    bottle at its back), stop tolerance 0.05 m. Within one step (0.1 m) of the pose the
+    guide had no sample left; the primitives, which must run free for 0.3 m, all point away
+    from the counter, and the robot dithered 0.1 m short until it was reported stuck."""
+    body = get_embodiment("wheeled")
+    planner = LocalPlanner(body)
+    ys = np.arange(-1.5, 1.5, 0.01)
+    counter = np.column_stack([np.full(len(ys), 0.52), ys])
+    goal = np.array([0.08, 0.03])
+    plan = planner.plan(counter, np.zeros(2), 0.0, goal, np.vstack([np.zeros(2), goal]))
+    assert plan is not None and plan.index == -1
+    assert np.linalg.norm(plan.path[-1] - goal) < 1e-9
+
+
 def test_off_centre_guide_is_moved_into_the_middle_of_a_tight_gap():
     """The global path runs 4 cm off the middle of a 0.70 m gap (a path on 5 cm cells):
     there it fails even the squeeze margin, and the robot turned at the gap's mouth. Moved

@@ -161,8 +161,13 @@ class LocalPlanner:
             arc = np.concatenate([[0.0], np.cumsum(seg)])
             keep = arc <= self.cfg.length
             if keep.sum() >= 2:
-                samples = np.arange(self.cfg.step, min(arc[keep][-1], self.cfg.length) + 1e-9,
-                                    self.cfg.step)
+                end = min(arc[keep][-1], self.cfg.length)
+                samples = np.arange(self.cfg.step, end + 1e-9, self.cfg.step)
+                if not len(samples) and end > 1e-6:
+                    # The goal nearer than one step: the guide's end, else the primitives
+                    # (which must run free further than that) point away from a counter
+                    # the goal stands in front of, and the robot dithers at one step off.
+                    samples = np.array([end])
                 if len(samples):
                     gp = np.stack([np.interp(samples, arc, g[:, 0]),
                                    np.interp(samples, arc, g[:, 1])], axis=1)
