@@ -192,3 +192,44 @@ def test_once_nothing_is_left_the_nearest_miss_is_reconsidered_once():
     assert manager.verify(best, g, {}) is True and manager.candidates(g) == [best]
     assert manager.fallback(g).id == "obj_0"
     assert manager.fallback(g) is None
+
+
+def test_a_relation_rejected_on_a_partial_view_is_asked_again_once_the_anchor_grows():
+    """Constraints episode 0047, "cushion, on the armchair": the armchair was first fused
+    from a glimpse of its back, its seat too low for the cushion to be on it, and the
+    cushion was rejected for good; the robot stopped at a cushion on the sofa. Once the
+    armchair's box has grown (or a new armchair turns up) the verdict is asked again; a box
+    that merely jitters by less than ``RECHECK_MOVE`` asks nothing."""
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.types import Constraint
+
+    g = SceneGraph()
+    g.objects["obj_0"] = ObjectNode("obj_0", "cushion", 0.9, (0.45, 4.46, 0.99),
+                                    (0.4, 0.4, 0.12))
+    g.objects["obj_1"] = ObjectNode("obj_1", "armchair", 0.9, (0.6, 4.7, 0.3),
+                                    (0.9, 1.0, 0.5))
+    goal = Goal("cushion", [Constraint("relation", "armchair", "on")],
+                "cushion, on the armchair")
+    reasoner = PriorReasoner(shared_encoder())
+    manager = TargetManager(reasoner, goal)
+    cushion = g.objects["obj_0"]
+    assert manager.verify(cushion, g, {}) is False and manager.candidates(g) == []
+    calls = reasoner.log.calls
+    g.objects["obj_1"].center = (0.6, 4.7, 0.32)
+    assert manager.recheck(g) == [] and manager.candidates(g) == []
+    assert reasoner.log.calls == calls
+    g.objects["obj_1"].center, g.objects["obj_1"].size = (0.6, 4.7, 0.46), (0.9, 1.0, 0.85)
+    assert manager.recheck(g) == ["obj_0"] and manager.candidates(g) == [cushion]
+    assert manager.verify(cushion, g, {}) is True
+    # A cushion rejected by its colour as well is not asked again.
+    goal2 = Goal("cushion", [Constraint("attribute", "purple", "color"),
+                             Constraint("relation", "armchair", "on")],
+                 "purple cushion, on the armchair")
+    g.objects["obj_1"].center = (0.6, 4.7, 0.3)
+    cushion.attributes["color"] = "white"
+    cushion.rejected = False
+    other = TargetManager(reasoner, goal2)
+    assert other.verify(cushion, g, {}) is False
+    g.objects["obj_1"].center = (0.6, 4.7, 0.46)
+    assert other.recheck(g) == []

@@ -17,6 +17,7 @@ from sysnav.grid import GridSpec
 from sysnav.perception.instances import ObjectInstance
 from sysnav.planning.exploration import line_of_sight
 from sysnav.reasoning.protocol import ObjectInfo, Reasoner
+from sysnav.reasoning.relations import NEAR
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
 
@@ -28,6 +29,8 @@ TALL = 1.0
 BOX_ERROR = 0.1
 MAX_DEFERS = 3
 ROOM_SURE = 0.6
+RECHECK_RANGE = NEAR + 0.5
+RECHECK_MOVE = 0.1
 
 
 def object_info(node: ObjectNode, inst: ObjectInstance | None = None) -> ObjectInfo:
@@ -46,6 +49,7 @@ class TargetManager:
         self.deferred: dict[str, tuple[float, int]] = {}
         self.unmet: dict[str, float] = {}
         self._fallen_back: set[str] = set()
+        self._relation_views: dict[str, dict[str, np.ndarray]] = {}
 
     def candidates(self, graph: SceneGraph, t: float = float("inf")) -> list[ObjectNode]:
         """Unrejected instances of the goal category, less those deferred past ``t``."""
@@ -89,9 +93,45 @@ class TargetManager:
             return None
         _, best = max(left)
         self._fallen_back.add(best)
+        self._relation_views.pop(best, None)
         graph.reconsider(best)
         self.verdicts[best] = True
         return graph.objects[best]
+
+    def _relation_view(self, node: ObjectNode, graph: SceneGraph) -> dict[str, np.ndarray]:
+        """The boxes a relation verdict on ``node`` was decided from: its own and those of
+        the anchors within ``RECHECK_RANGE`` of it."""
+        cats = {c.value for c in self.goal.constraints if c.kind == "relation"}
+        own = _box(node)
+        view = {node.id: own}
+        for o in graph.objects.values():
+            if o.category in cats and o.id != node.id:
+                box = _box(o)
+                gap = np.maximum(0.0, np.maximum(own[:2] - box[3:5], box[:2] - own[3:5]))
+                if float(np.hypot(*gap)) <= RECHECK_RANGE:
+                    view[o.id] = box
+        return view
+
+    def recheck(self, graph: SceneGraph) -> list[str]:
+        """Candidates rejected by a relation alone whose view has changed since (an anchor
+        found later, or grown from a partial first view: a cushion judged not on an armchair
+        whose seat was half seen) are candidates again, to be verified anew; their ids."""
+        again = []
+        for k, before in list(self._relation_views.items()):
+            node = graph.objects.get(k)
+            if node is None:
+                del self._relation_views[k]
+                continue
+            now = self._relation_view(node, graph)
+            if now.keys() - before.keys() or any(
+                    np.abs(now[i] - before[i]).max() >= RECHECK_MOVE
+                    for i in now.keys() & before.keys()):
+                del self._relation_views[k]
+                self.verdicts.pop(k, None)
+                self.unmet.pop(k, None)
+                graph.reconsider(k)
+                again.append(k)
+        return again
 
     def verify(self, node: ObjectNode, graph: SceneGraph,
                instances: dict[str, ObjectInstance]) -> bool | None:
@@ -100,6 +140,7 @@ class TargetManager:
             return self.verdicts[node.id]
         info = object_info(node, instances.get(node.id))
         ok = True
+        by_relation = by_other = False
         near = 1.0
         for c in self.goal.constraints:
             if c.kind == "attribute":
@@ -108,6 +149,7 @@ class TargetManager:
                     graph.set_attribute(node.id, attr,
                                         self.reasoner.object_attribute(info, attr).value)
                 ok &= node.attributes[attr] == c.value
+                by_other |= node.attributes[attr] != c.value
                 near *= 1.0 if node.attributes[attr] == c.value else 0.1
             elif c.kind == "relation":
                 others = [o for o in graph.objects.values()
@@ -124,6 +166,7 @@ class TargetManager:
                 if not holds and len(others) == 0:
                     return None
                 ok &= holds
+                by_relation |= not holds
                 if not holds:
                     # The nearer the nearest anchor, the likelier a misjudged relation.
                     d = min(float(np.linalg.norm(np.subtract(o.center, node.center)))
@@ -143,12 +186,20 @@ class TargetManager:
                 if not holds and not final:
                     return None
                 ok &= holds
+                by_other |= not holds
                 near *= 1.0 if holds else match
         self.verdicts[node.id] = bool(ok)
         if not ok:
             self.unmet[node.id] = near
             graph.reject(node.id)
+            if by_relation and not by_other:
+                self._relation_views[node.id] = self._relation_view(node, graph)
         return bool(ok)
+
+
+def _box(node: ObjectNode) -> np.ndarray:
+    c, h = np.asarray(node.center, dtype=float), np.asarray(node.size, dtype=float) / 2
+    return np.concatenate([c - h, c + h])
 
 
 def box_window(grid: GridSpec, node: ObjectNode, pad: float) -> tuple[slice, slice]:
