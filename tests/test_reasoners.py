@@ -138,6 +138,14 @@ def test_relations_from_boxes():
     assert relation_holds(chair, table, "near")[0] and relation_holds(chair, table, "next_to")[0]
     assert not relation_holds(far, table, "near")[0]
     assert relation_holds(table, cup, "under")[0]
+    # Constraints episode 0049: a book on a 1.96 m bookshelf whose box was fused 1.65 m tall.
+    shelf = ObjectInfo("s", "bookshelf", 0.9, (5.68, 11.2, 0.87), (1.15, 0.43, 1.55))
+    book = ObjectInfo("b", "book", 0.9, (5.59, 11.19, 1.94), (0.17, 0.08, 0.06))
+    holds, conf = relation_holds(book, shelf, "on")
+    assert holds and conf < relation_holds(cup, table, "on")[1]
+    lamp = ObjectInfo("l", "lamp", 0.9, (2.1, 2.0, 1.5), (0.3, 0.3, 0.4))
+    beside = ObjectInfo("b2", "book", 0.9, (6.5, 11.2, 1.94), (0.17, 0.08, 0.06))
+    assert not relation_holds(lamp, table, "on")[0] and not relation_holds(beside, shelf, "on")[0]
 
 
 def test_colour_naming_on_rendered_objects():

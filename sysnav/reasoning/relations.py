@@ -1,7 +1,10 @@
 """Spatial relations between two objects from their 3D boxes (axis-aligned, world frame).
 
 The offline reasoner's answer to "is the cup on the table?": geometry, with tolerances that
-allow for boxes fused from noisy LiDAR points.
+allow for boxes fused from noisy LiDAR points. A tall piece's top is seen least (the
+LiDAR's beams rise 52 degrees at most, so a bookshelf close by is fused short of its top: 1.65
+m for 1.96 m), so an object above a box's top, over its footprint, is on it up to
+``ON_ABOVE`` higher, with less confidence.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from sysnav.reasoning.protocol import ObjectInfo
 NEAR = 1.2
 NEXT_TO = 0.6
 TOUCH = 0.12
+ON_ABOVE = 0.35
 
 
 def gap_2d(a: ObjectInfo, b: ObjectInfo) -> float:
@@ -29,9 +33,12 @@ def relation_holds(a: ObjectInfo, b: ObjectInfo, relation: str) -> tuple[bool, f
     """Whether ``a`` stands in ``relation`` to ``b``, with a confidence in [0, 1]."""
     ca = np.asarray(a.center)
     if relation == "on":
-        dz = abs(a.lo[2] - b.hi[2])
-        ok = dz <= TOUCH and _xy_inside(ca, b)
-        return ok, float(np.clip(1.0 - dz / (2 * TOUCH), 0.0, 1.0)) if ok else 0.1
+        above = a.lo[2] - b.hi[2]
+        if not (-TOUCH <= above <= ON_ABOVE and _xy_inside(ca, b)):
+            return False, 0.1
+        if above <= TOUCH:
+            return True, float(np.clip(1.0 - abs(above) / (2 * TOUCH), 0.0, 1.0))
+        return True, 0.4
     if relation == "under":
         ok = a.hi[2] <= b.lo[2] + TOUCH and gap_2d(a, b) == 0.0
         return ok, 0.8 if ok else 0.1
