@@ -22,10 +22,11 @@ from sysnav.eval.metrics import spl, spt
 from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import visible_from
+from sysnav.sim.world import WorldObject
 from sysnav.sim.world_io import save_world
 from sysnav.types import Pose
 from tests.conftest import cached_world
-from tests.worlds import two_rooms_world
+from tests.worlds import box_room, two_rooms_world
 
 
 def _targets(world, text):
@@ -171,3 +172,25 @@ def test_a_failed_episode_is_put_down_to_the_first_thing_that_went_wrong():
     assert kind({"obj_1": {"cup"}}, [near], "gave_up") == "not_reached"
     assert kind({"obj_1": {"cup"}}, [near], "wrong_object") == "wrong_object"
     assert kind({}, [], "error") == "error"
+
+
+def test_the_maker_draws_no_goal_that_no_pose_can_succeed_at():
+    """Constraints episode 0049: a book lying on top of a 1.96 m bookshelf is in view from
+    no pose within 1 m of it (a camera at 1.05 m sees over the shelf's edge only from 3.7 m
+    away), so no agent could succeed; the maker drew it all the same. A book on a table is
+    drawn."""
+    shelf = WorldObject("obj_0", "bookshelf", (1.0, 3.6, 0.98), (0.8, 0.34, 1.96), 0.0,
+                        "brown", {}, "room_0")
+    top = WorldObject("obj_1", "book", (1.0, 3.65, 1.975), (0.18, 0.26, 0.03), 0.0, "red",
+                      {}, "room_0", {"support": "obj_0"})
+    table = WorldObject("obj_2", "table", (4.0, 2.0, 0.375), (1.2, 0.8, 0.75), 0.0, "brown",
+                        {}, "room_0")
+    low = WorldObject("obj_3", "book", (4.0, 2.0, 0.765), (0.18, 0.26, 0.03), 0.0, "red",
+                      {}, "room_0", {"support": "obj_2"})
+    maker = EpisodeMaker("wheeled")
+    with pytest.raises(RuntimeError, match="could only draw 0 of 1"):
+        maker.make([("w.json", box_room(objects=[shelf, top]))], 1, 0, difficulties=("medium",),
+                   categories=("book",))
+    ep, = maker.make([("v.json", box_room(objects=[shelf, table, low]))], 1, 0,
+                     difficulties=("easy",), categories=("book",))
+    assert ep.target_ids == ["obj_3"]

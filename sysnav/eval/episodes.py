@@ -19,11 +19,13 @@ import shapely
 
 from sysnav.embodiments import Embodiment, get_embodiment
 from sysnav.jsonio import Reader, read_json, write_json
+from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
-from sysnav.sim.truth import body_traversability, footprint_distance, visible_from
+from sysnav.sim.truth import (Traversability, body_traversability, footprint_distance,
+                              visible_from)
 from sysnav.sim.world import World, WorldObject
 from sysnav.sim.world_io import load_world
-from sysnav.types import Constraint, Goal
+from sysnav.types import Constraint, Goal, Pose
 from sysnav.vocabulary import category
 
 EPISODES_FORMAT = "sysnav-episodes/1"
@@ -185,10 +187,12 @@ class EpisodeMaker:
 
     def __init__(self, embodiment: Embodiment | str = "wheeled") -> None:
         self.body = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
+        self._trav: dict[str, Traversability] = {}
+        self._scorers: dict[tuple[str, tuple[str, ...]], EpisodeScorer] = {}
 
-    def _starts(self, scene: WorldScene) -> tuple[np.ndarray, np.ndarray]:
+    def _starts(self, scene: WorldScene, trav: Traversability
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Candidate start cells (the main free component, off walls) and their rooms."""
-        trav = body_traversability(scene.world, self.body)
         inner = trav.largest_component() & (trav.clearance > self.body.radius + 0.15)
         rows, cols = np.nonzero(inner)
         xy = trav.grid.to_world(rows, cols)
@@ -213,7 +217,8 @@ class EpisodeMaker:
         prepared = []
         for ref, world in worlds:
             scene = WorldScene(world)
-            starts, start_rooms = self._starts(scene)
+            trav = self._trav[ref] = body_traversability(world, self.body)
+            starts, start_rooms = self._starts(scene, trav)
             goals = goal_candidates(world)
             if categories is not None:
                 goals = {k: [g for g in v if g.category in categories] for k, v in goals.items()}
@@ -250,6 +255,19 @@ class EpisodeMaker:
                                f"worlds")
         return episodes
 
+    def _feasible(self, ref: str, scene: WorldScene, spec: GoalSpec, start: np.ndarray
+                  ) -> bool:
+        """Whether the scorer has a pose this body can reach from ``start`` within reach and
+        in view of a target: a book lying on top of a 1.96 m bookshelf is seen from no pose
+        within 1 m of it, and no agent can succeed."""
+        key = (ref, tuple(spec.targets))
+        scorer = self._scorers.get(key)
+        if scorer is None:
+            scorer = self._scorers[key] = EpisodeScorer(scene, self.body, list(spec.targets),
+                                                        trav=self._trav[ref])
+        pose = Pose(float(start[0]), float(start[1]), 0.0, 0.0)
+        return math.isfinite(scorer.shortest_path(pose))
+
     def _draw_start(self, rng: np.random.Generator, ref: str, world: World, scene: WorldScene,
                     starts: np.ndarray, start_rooms: np.ndarray, spec: GoalSpec,
                     difficulty: str, k: int, id_prefix: str | None) -> Episode | None:
@@ -280,6 +298,8 @@ class EpisodeMaker:
         if not ok.any():
             return None
         i = int(pick[np.flatnonzero(ok)[0]])
+        if not self._feasible(ref, scene, spec, starts[i]):
+            return None
         yaw = float(rng.uniform(-math.pi, math.pi))
         name = id_prefix or Path(ref).stem
         return Episode(f"{name}-{k:04d}", ref, (round(float(starts[i, 0]), 3),
