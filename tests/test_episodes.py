@@ -194,3 +194,24 @@ def test_the_maker_draws_no_goal_that_no_pose_can_succeed_at():
     ep, = maker.make([("v.json", box_room(objects=[shelf, table, low]))], 1, 0,
                      difficulties=("easy",), categories=("book",))
     assert ep.target_ids == ["obj_3"]
+
+
+def test_the_maker_starts_no_episode_behind_a_gap_the_robot_cannot_drive_through():
+    """Constraints episode 0025 (suite version 1): the start lay in a pocket behind a
+    wardrobe whose one way out was 0.62 m wide, which a 0.6 m robot fits only touching both
+    sides; it turned on the spot for 240 s. A plant behind a 0.62 m gap gives no episode,
+    behind a 0.80 m gap it does."""
+    from sysnav.sim.world import WorldObject as Obj
+
+    def world(gap: float):
+        wardrobe = Obj("obj_0", "wardrobe", (2.3, (3.94 - gap) / 2, 1.0),
+                       (0.6, 3.94 - gap, 2.0), 0.0, "beige", {}, "room_0")
+        plant = Obj("obj_1", "plant", (1.0, 2.0, 0.5), (0.4, 0.4, 1.0), 0.0, "green", {},
+                    "room_0")
+        return box_room(objects=[wardrobe, plant])
+
+    maker = EpisodeMaker("wheeled")
+    with pytest.raises(RuntimeError, match="could only draw 0 of 1"):
+        maker.make([("w.json", world(0.62))], 1, 0, difficulties=("medium",))
+    ep, = maker.make([("v.json", world(0.80))], 1, 0, difficulties=("medium",))
+    assert ep.target_ids == ["obj_1"] and ep.start[0] > 2.6

@@ -16,20 +16,23 @@ from typing import Any
 
 import numpy as np
 import shapely
+from scipy import ndimage
 
 from sysnav.embodiments import Embodiment, get_embodiment
+from sysnav.grid import GridSpec
 from sysnav.jsonio import Reader, read_json, write_json
 from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import (Traversability, body_traversability, footprint_distance,
-                              visible_from)
+                              traversability, visible_from)
 from sysnav.sim.world import World, WorldObject
 from sysnav.sim.world_io import load_world
-from sysnav.types import Constraint, Goal, Pose
+from sysnav.types import Constraint, Goal
 from sysnav.vocabulary import category
 
 EPISODES_FORMAT = "sysnav-episodes/1"
 DIFFICULTIES = ("easy", "medium", "hard")
+SNUG_MARGIN = 0.025
 TIME_LIMITS = {"easy": 180.0, "medium": 240.0, "hard": 240.0}
 NEAR_DISTANCE = 1.0
 GOAL_KINDS = ("plain", "attribute", "relation", "room")
@@ -188,7 +191,8 @@ class EpisodeMaker:
     def __init__(self, embodiment: Embodiment | str = "wheeled") -> None:
         self.body = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
         self._trav: dict[str, Traversability] = {}
-        self._scorers: dict[tuple[str, tuple[str, ...]], EpisodeScorer] = {}
+        self._snug: dict[str, tuple[np.ndarray, GridSpec]] = {}
+        self._goal_parts: dict[tuple[str, tuple[str, ...]], set[int]] = {}
 
     def _starts(self, scene: WorldScene, trav: Traversability
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -218,6 +222,10 @@ class EpisodeMaker:
         for ref, world in worlds:
             scene = WorldScene(world)
             trav = self._trav[ref] = body_traversability(world, self.body)
+            snug = traversability(world, self.body.radius + SNUG_MARGIN, 0.025,
+                                  self.body.height, self.body.step_height)
+            self._snug[ref] = (ndimage.label(snug.free, structure=np.ones((3, 3)))[0],
+                               snug.grid)
             starts, start_rooms = self._starts(scene, trav)
             goals = goal_candidates(world)
             if categories is not None:
@@ -259,14 +267,20 @@ class EpisodeMaker:
                   ) -> bool:
         """Whether the scorer has a pose this body can reach from ``start`` within reach and
         in view of a target: a book lying on top of a 1.96 m bookshelf is seen from no pose
-        within 1 m of it, and no agent can succeed."""
+        within 1 m of it, and no agent can succeed. The way there must leave ``SNUG_MARGIN``
+        to spare (judged on a 2.5 cm grid): a start in a pocket behind a wardrobe whose one
+        way out is 0.62 m wide is no start for a 0.6 m robot."""
         key = (ref, tuple(spec.targets))
-        scorer = self._scorers.get(key)
-        if scorer is None:
-            scorer = self._scorers[key] = EpisodeScorer(scene, self.body, list(spec.targets),
-                                                        trav=self._trav[ref])
-        pose = Pose(float(start[0]), float(start[1]), 0.0, 0.0)
-        return math.isfinite(scorer.shortest_path(pose))
+        if key not in self._goal_parts:
+            scorer = EpisodeScorer(scene, self.body, list(spec.targets), trav=self._trav[ref])
+            rows, cols = np.nonzero(scorer.success_mask())
+            labels, grid = self._snug[ref]
+            r, c = grid.to_index(scorer.trav.grid.to_world(rows, cols))
+            inside = grid.contains(r, c)
+            self._goal_parts[key] = set(np.unique(labels[r[inside], c[inside]])) - {0}
+        labels, grid = self._snug[ref]
+        r, c = grid.to_index(np.asarray(start, dtype=float))
+        return bool(grid.contains(r, c)) and int(labels[r, c]) in self._goal_parts[key]
 
     def _draw_start(self, rng: np.random.Generator, ref: str, world: World, scene: WorldScene,
                     starts: np.ndarray, start_rooms: np.ndarray, spec: GoalSpec,

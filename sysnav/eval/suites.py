@@ -45,17 +45,18 @@ class Suite:
         return f"{self.name}-v{self.version}"
 
 
-# Version 2 of open-vocab and constraints: the maker draws no goal that no pose can succeed
-# at (v1 held two such constraint episodes among its first 50, 0013 and 0049, and one
-# open-vocab episode, 0094); the other suites' files are the same as before.
+# Version 3 of open-vocab and constraints: the maker draws no goal that no pose can succeed
+# at, with the local planner's tightest margin to spare (v1 held constraint episodes 0013
+# and 0049, seen from no pose, and 0025, a start in a pocket behind a wardrobe; open-vocab's
+# first 50 episodes are as before); the other suites' files are the same as before.
 SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("apartment-6", 1, "HM3D's six ObjectNav categories in 50 generated apartments",
           "apartment", 50, 60000, 100, 61, HM3D_CATEGORIES),
     Suite("house-21", 1, "MP3D's 21 ObjectNav categories in 50 generated apartments",
           "apartment", 50, 62000, 100, 63, MP3D_CATEGORIES),
-    Suite("open-vocab", 2, "every category the generator places (53) in 50 apartments",
+    Suite("open-vocab", 3, "every category the generator places (53) in 50 apartments",
           "apartment", 50, 64000, 100, 65),
-    Suite("constraints", 2, "attribute, relation and room goals in 50 apartments",
+    Suite("constraints", 3, "attribute, relation and room goals in 50 apartments",
           "apartment", 50, 66000, 100, 67, kinds=("attribute", "relation", "room")),
     Suite("building", 1, "plain goals in 10 corridor buildings of 20 to 60 rooms",
           "building", 10, 68000, 50, 69, room_vocabulary="building"),
