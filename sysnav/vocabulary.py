@@ -64,6 +64,12 @@ ROOM_PRESETS: dict[str, tuple[str, ...]] = {
     "building": BUILDING_ROOMS,
     "any": tuple(dict.fromkeys(HOME_ROOMS + BUILDING_ROOMS)),
 }
+# A home's room and an office building's that serve alike, both ways: a goal "in the lounge"
+# is met, in a home typed among home rooms, by its living room.
+_EQUIVALENT_PAIRS = (("lounge", "living_room"), ("restroom", "bathroom"),
+                     ("corridor", "hallway"), ("pantry", "kitchen"))
+ROOM_EQUIVALENTS: dict[str, str] = dict(_EQUIVALENT_PAIRS) | {b: a for a, b in
+                                                              _EQUIVALENT_PAIRS}
 ROOM_SYNONYMS: dict[str, str] = {
     "lounge": "lounge", "sitting room": "living_room", "family room": "living_room",
     "den": "living_room", "study": "office", "washroom": "bathroom", "toilet room": "restroom",

@@ -251,3 +251,23 @@ def test_the_prior_expects_of_an_unseen_room_what_it_expects_of_rooms_at_large(p
     glimpsed = RoomInfo("room_u", glimpses=[ObjectInfo("obj_9", "microwave", 0.6,
                                                        (0, 0, 1), (0.5, 0.4, 0.3))])
     assert prior.relevance(glimpsed, goal) == pytest.approx(expected + 1.0)
+
+
+def test_a_room_constraint_is_met_by_that_room_type_alone(prior):
+    """Constraints episode 0002 (suite version 3): "picture, in the living room" stopped at a
+    picture in a room typed bedroom at 0.95, since the words "bedroom" and "living room"
+    read 0.92 alike. Another type never meets a room constraint (0.75), and a nearer word
+    still ranks higher among the misses; a building's "lounge" is a home's living room."""
+    from sysnav.reasoning.prior import PriorReasoner
+
+    assert prior.room_match("living_room", "living_room") == 1.0
+    for other in ("bedroom", "dining_room", "laundry", "kitchen", "office"):
+        assert prior.room_match(other, "living_room") < 0.75, other
+    assert prior.room_match("bedroom", "living_room") > prior.room_match("office",
+                                                                         "living_room")
+    assert prior.room_match("unknown", "living_room") == 0.5
+    home = PriorReasoner(prior.encoder, rooms="home")
+    assert home.room_match("living_room", "lounge") == 1.0
+    assert home.room_match("bedroom", "lounge") < 0.75
+    building = PriorReasoner(prior.encoder, rooms="building")
+    assert building.room_match("restroom", "bathroom") == 1.0

@@ -38,6 +38,9 @@ _OBJECT_TEMPLATES = ("a {} in a room", "a room with a {}")
 # buildings (``scripts/reasoner_eval.py --kind building --seed 700``): with the dictionary
 # words, "pantry" drew storerooms (33 of 45) and labs (16 of 45), since a pantry is a food
 # store; with these, room types from objects went from 65% to 77% right.
+# How far another room type counts toward a room constraint, at most (below the 0.75 that
+# meets one).
+OTHER_ROOM = 0.7
 _ROOM_PROMPTS = {"pantry": "kitchenette", "lab": "laboratory",
                  "restroom": "restroom with toilets"}
 
@@ -106,13 +109,21 @@ class PriorReasoner:
         return ans
 
     def room_match(self, room_type: str, wanted: str) -> float:
-        """How well an inferred room type meets a goal's room constraint, in [0, 1]."""
+        """How well an inferred room type meets a goal's room constraint, in [0, 1]; 0.75 or
+        more meets it. A type the rooms are typed among names a room of its own: any other
+        type is another room, however alike the words (a bedroom and a living room read 0.92
+        alike, and a picture in a bedroom was taken for one "in the living room"), and scores
+        below that, by likeness, for ranking near misses. A type the rooms are not typed
+        among (a home's "lounge") is met by its counterpart (``ROOM_EQUIVALENTS``)."""
         if room_type == wanted:
             return 1.0
         if room_type == "unknown":
             return 0.5
         e = self.encoder.encode([V.phrase(room_type), V.phrase(wanted)])
-        return float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
+        alike = float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
+        if wanted not in self.room_types and V.ROOM_EQUIVALENTS.get(wanted) == room_type:
+            return 1.0
+        return OTHER_ROOM * alike
 
     def relevance(self, room: RoomInfo, goal: Goal) -> float:
         """How promising a room is for the goal (higher is better; roughly in [-0.2, 1.5]).
