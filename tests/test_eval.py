@@ -85,7 +85,14 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     assert all(r["failure"] in FAILURE_KINDS for r in failed), failed
     assert sum(summary["failures"].values()) == len(failed)
     assert set(summary["by_difficulty"]) <= {"easy", "medium", "hard"}
+    # Reasoner calls against the rooms each episode's scene graph held at the end.
+    assert all(r["rooms_discovered"] >= 1 for r in rs)
+    assert summary["rooms_discovered_per_episode"] == pytest.approx(
+        sum(r["rooms_discovered"] for r in rs) / 3, abs=1e-4)
+    assert summary["reasoner_calls_per_room"] == pytest.approx(
+        sum(r["reasoner_calls"] for r in rs) / sum(r["rooms_discovered"] for r in rs), abs=1e-3)
     report = (out / "report.md").read_text()
+    assert "calls per room" in report
     assert "## By category" in report and (out / "by_category.png").exists()
     code = json.loads((out / "run.json").read_text())["code"]
     git = ["git", "-C", str(Path(sysnav_pkg.__file__).parent)]

@@ -36,6 +36,9 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     def mean(key: str, rs: list[dict[str, Any]]) -> float | None:
         return round(sum(float(r.get(key) or 0.0) for r in rs) / len(rs), 4) if rs else None
 
+    # Reasoner calls against the rooms the agent's scene graph held at the end (the paper
+    # asks the reasoner at room level), over the episodes whose agent keeps rooms.
+    graphs = [r for r in results if r.get("rooms_discovered") is not None]
     kinds: dict[str, int] = {}
     for r in results:
         for k, v in (r.get("reasoner_calls_by_kind") or {}).items():
@@ -47,6 +50,10 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             "reasoner_fallbacks": sum(int(r.get("reasoner_fallbacks") or 0) for r in results),
             "reasoner_calls_by_kind": {k: round(v / n, 2) for k, v in sorted(kinds.items())}
             if n else {},
+            "rooms_discovered_per_episode": mean("rooms_discovered", graphs),
+            "reasoner_calls_per_room": round(
+                sum(int(r.get("reasoner_calls") or 0) for r in graphs) /
+                max(1, sum(int(r["rooms_discovered"]) for r in graphs)), 3) if graphs else None,
             "reasoner_tokens_in": sum(int(r.get("reasoner_tokens_in") or 0) for r in results),
             "reasoner_tokens_out": sum(int(r.get("reasoner_tokens_out") or 0) for r in results),
             "reasoner_cost": round(sum(float(r.get("reasoner_cost") or 0.0) for r in results), 6),

@@ -35,14 +35,16 @@ def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
 
 
 def _reasoner_table(summary: dict[str, Any]) -> list[str]:
-    lines = ["| agent | calls/ep | by kind (per episode) | fallbacks | budget spent (episodes) | "
-             "tokens in | tokens out | cost | latency mean (ms) | latency p95 (ms) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| agent | calls/ep | by kind (per episode) | rooms discovered/ep | calls per room | "
+             "fallbacks | budget spent (episodes) | tokens in | tokens out | cost | "
+             "latency mean (ms) | latency p95 (ms) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for agent, g in summary.get("by_agent", {}).items():
         lat = g.get("reasoner_latency_ms") or {}
         kinds = ", ".join(f"{k} {v}" for k, v in g.get("reasoner_calls_by_kind", {}).items())
         lines.append(f"| {agent} | {_fmt(g['reasoner_calls_per_episode'])} | {kinds or '-'} | "
-                     f"{g['reasoner_fallbacks']} | {g.get('reasoner_budget_spent', 0)} | "
+                     f"{_fmt(g.get('rooms_discovered_per_episode'))} | "
+                     f"{_fmt(g.get('reasoner_calls_per_room'))} | {g['reasoner_fallbacks']} | {g.get('reasoner_budget_spent', 0)} | "
                      f"{g.get('reasoner_tokens_in', 0)} | {g.get('reasoner_tokens_out', 0)} | "
                      f"{g.get('reasoner_cost', 0.0):.4f} | {_fmt(lat.get('mean'))} | "
                      f"{_fmt(lat.get('p95'))} |")

@@ -46,6 +46,7 @@ class EpisodeResult:
     reasoner_calls: int = 0
     reasoner_fallbacks: int = 0
     reasoner_calls_by_kind: dict[str, int] = field(default_factory=dict)
+    rooms_discovered: int | None = None
     reasoner_tokens_in: int = 0
     reasoner_tokens_out: int = 0
     reasoner_cost: float = 0.0
@@ -164,6 +165,8 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         res.reasoner_calls = art.reasoner_calls
         res.reasoner_fallbacks = art.reasoner_fallbacks
         res.reasoner_calls_by_kind = dict(sorted(log.by_kind().items()))
+        if art.scene_graph is not None:
+            res.rooms_discovered = len(art.scene_graph.rooms)
         res.reasoner_tokens_in, res.reasoner_tokens_out = log.tokens()
         res.reasoner_cost = round(log.cost, 6)
         spent = next((r for r in log.records if r.budget), None)
