@@ -44,7 +44,8 @@ def _reasoner_table(summary: dict[str, Any]) -> list[str]:
         kinds = ", ".join(f"{k} {v}" for k, v in g.get("reasoner_calls_by_kind", {}).items())
         lines.append(f"| {agent} | {_fmt(g['reasoner_calls_per_episode'])} | {kinds or '-'} | "
                      f"{_fmt(g.get('rooms_discovered_per_episode'))} | "
-                     f"{_fmt(g.get('reasoner_calls_per_room'))} | {g['reasoner_fallbacks']} | {g.get('reasoner_budget_spent', 0)} | "
+                     f"{_fmt(g.get('reasoner_calls_per_room'))} | {g['reasoner_fallbacks']} | "
+                     f"{g.get('reasoner_budget_spent', 0)} | "
                      f"{g.get('reasoner_tokens_in', 0)} | {g.get('reasoner_tokens_out', 0)} | "
                      f"{g.get('reasoner_cost', 0.0):.4f} | {_fmt(lat.get('mean'))} | "
                      f"{_fmt(lat.get('p95'))} |")
