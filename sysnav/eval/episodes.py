@@ -32,6 +32,8 @@ from sysnav.vocabulary import category
 
 EPISODES_FORMAT = "sysnav-episodes/1"
 DIFFICULTIES = ("easy", "medium", "hard")
+# The local planner's tightest margin (``LocalPlannerConfig.centre_margin``): the least room
+# a drawn start's way to its goal leaves each side of the robot.
 SNUG_MARGIN = 0.025
 TIME_LIMITS = {"easy": 180.0, "medium": 240.0, "hard": 240.0}
 NEAR_DISTANCE = 1.0

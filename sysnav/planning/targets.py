@@ -17,7 +17,7 @@ from sysnav.grid import GridSpec
 from sysnav.perception.instances import ObjectInstance
 from sysnav.planning.exploration import line_of_sight
 from sysnav.reasoning.protocol import ObjectInfo, Reasoner
-from sysnav.reasoning.relations import NEAR
+from sysnav.reasoning.relations import NEAR, gap_2d
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
 
@@ -102,14 +102,12 @@ class TargetManager:
         """The boxes a relation verdict on ``node`` was decided from: its own and those of
         the anchors within ``RECHECK_RANGE`` of it."""
         cats = {c.value for c in self.goal.constraints if c.kind == "relation"}
-        own = _box(node)
-        view = {node.id: own}
+        info = object_info(node)
+        view = {node.id: _box(node)}
         for o in graph.objects.values():
-            if o.category in cats and o.id != node.id:
-                box = _box(o)
-                gap = np.maximum(0.0, np.maximum(own[:2] - box[3:5], box[:2] - own[3:5]))
-                if float(np.hypot(*gap)) <= RECHECK_RANGE:
-                    view[o.id] = box
+            if o.category in cats and o.id != node.id and \
+                    gap_2d(info, object_info(o)) <= RECHECK_RANGE:
+                view[o.id] = _box(o)
         return view
 
     def recheck(self, graph: SceneGraph) -> list[str]:

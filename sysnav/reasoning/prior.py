@@ -34,13 +34,13 @@ _ROOM_TEMPLATES = {
     "any": ("a {}", "inside a {}", "a photo of a {}"),
 }
 _OBJECT_TEMPLATES = ("a {} in a room", "a room with a {}")
+# How far another room type counts toward a room constraint, at most (below the 0.75 that
+# meets one).
+OTHER_ROOM = 0.7
 # Room words as the language model reads them best, measured on the rooms of 12 generated
 # buildings (``scripts/reasoner_eval.py --kind building --seed 700``): with the dictionary
 # words, "pantry" drew storerooms (33 of 45) and labs (16 of 45), since a pantry is a food
 # store; with these, room types from objects went from 65% to 77% right.
-# How far another room type counts toward a room constraint, at most (below the 0.75 that
-# meets one).
-OTHER_ROOM = 0.7
 _ROOM_PROMPTS = {"pantry": "kitchenette", "lab": "laboratory",
                  "restroom": "restroom with toilets"}
 
@@ -119,11 +119,10 @@ class PriorReasoner:
             return 1.0
         if room_type == "unknown":
             return 0.5
-        e = self.encoder.encode([V.phrase(room_type), V.phrase(wanted)])
-        alike = float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
         if wanted not in self.room_types and V.ROOM_EQUIVALENTS.get(wanted) == room_type:
             return 1.0
-        return OTHER_ROOM * alike
+        e = self.encoder.encode([V.phrase(room_type), V.phrase(wanted)])
+        return OTHER_ROOM * float(np.clip((e[0] @ e[1] - 0.4) / 0.4, 0.0, 1.0))
 
     def relevance(self, room: RoomInfo, goal: Goal) -> float:
         """How promising a room is for the goal (higher is better; roughly in [-0.2, 1.5]).

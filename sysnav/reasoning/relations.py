@@ -1,10 +1,9 @@
 """Spatial relations between two objects from their 3D boxes (axis-aligned, world frame).
 
 The offline reasoner's answer to "is the cup on the table?": geometry, with tolerances that
-allow for boxes fused from noisy LiDAR points. A tall piece's top is seen least (the
-LiDAR's beams rise 52 degrees at most, so a bookshelf close by is fused short of its top: 1.65
-m for 1.96 m), so an object above a box's top, over its footprint, is on it up to
-``ON_ABOVE`` higher, with less confidence.
+allow for boxes fused from noisy LiDAR points. A tall piece's top is what the sensors see
+least (a 1.96 m bookshelf was fused 1.65 m tall), so an object above a box's top, over its
+footprint, is on it up to ``ON_ABOVE`` higher, with less confidence.
 """
 
 from __future__ import annotations
