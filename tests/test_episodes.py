@@ -176,9 +176,8 @@ def test_a_failed_episode_is_put_down_to_the_first_thing_that_went_wrong():
 
 def test_the_maker_draws_no_goal_that_no_pose_can_succeed_at():
     """Constraints episode 0049: a book lying on top of a 1.96 m bookshelf is in view from
-    no pose within 1 m of it (a camera at 1.05 m sees over the shelf's edge only from 3.7 m
-    away), so no agent could succeed; the maker drew it all the same. A book on a table is
-    drawn."""
+    no pose within 1 m of it (to a camera 1.05 m up, the shelf's front edge hides it), so no
+    agent could succeed; the maker drew it all the same. A book on a table is drawn."""
     shelf = WorldObject("obj_0", "bookshelf", (1.0, 3.6, 0.98), (0.8, 0.34, 1.96), 0.0,
                         "brown", {}, "room_0")
     top = WorldObject("obj_1", "book", (1.0, 3.65, 1.975), (0.18, 0.26, 0.03), 0.0, "red",
