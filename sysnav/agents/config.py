@@ -36,8 +36,8 @@ class AgentConfig:
     slowest steps of a robot's scan loop by a third; none waits more than ``pace_wait``
     seconds, and the scene graph does not wait while a target is approached or confirmed
     (the stop is decided on it). Off by default: paced, the constrained goals lost three
-    successes in 50 (stops decided on a graph a step old, before that exemption), and the
-    exemption is not measured yet."""
+    successes in 50 before that exemption (stops decided on a graph a step old), and still
+    one with it (``constraints`` 0005, a wrong mirror)."""
 
     pace: bool = False
     pace_wait: float = 0.3

@@ -39,6 +39,7 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     # Reasoner calls against the rooms the agent's scene graph held at the end (the paper
     # asks the reasoner at room level), over the episodes whose agent keeps rooms.
     graphs = [r for r in results if r.get("rooms_discovered") is not None]
+    rooms = sum(int(r["rooms_discovered"]) for r in graphs)
     kinds: dict[str, int] = {}
     for r in results:
         for k, v in (r.get("reasoner_calls_by_kind") or {}).items():
@@ -52,8 +53,8 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             if n else {},
             "rooms_discovered_per_episode": mean("rooms_discovered", graphs),
             "reasoner_calls_per_room": round(
-                sum(int(r.get("reasoner_calls") or 0) for r in graphs) /
-                max(1, sum(int(r["rooms_discovered"]) for r in graphs)), 3) if graphs else None,
+                sum(int(r.get("reasoner_calls") or 0) for r in graphs) / rooms, 3)
+            if rooms else None,
             "reasoner_tokens_in": sum(int(r.get("reasoner_tokens_in") or 0) for r in results),
             "reasoner_tokens_out": sum(int(r.get("reasoner_tokens_out") or 0) for r in results),
             "reasoner_cost": round(sum(float(r.get("reasoner_cost") or 0.0) for r in results), 6),

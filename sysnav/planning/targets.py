@@ -137,8 +137,7 @@ class TargetManager:
         if node.id in self.verdicts:
             return self.verdicts[node.id]
         info = object_info(node, instances.get(node.id))
-        ok = True
-        by_relation = by_other = False
+        unmet: set[str] = set()
         near = 1.0
         for c in self.goal.constraints:
             if c.kind == "attribute":
@@ -146,9 +145,9 @@ class TargetManager:
                 if attr not in node.attributes:
                     graph.set_attribute(node.id, attr,
                                         self.reasoner.object_attribute(info, attr).value)
-                ok &= node.attributes[attr] == c.value
-                by_other |= node.attributes[attr] != c.value
-                near *= 1.0 if node.attributes[attr] == c.value else 0.1
+                if node.attributes[attr] != c.value:
+                    unmet.add(c.kind)
+                    near *= 0.1
             elif c.kind == "relation":
                 others = [o for o in graph.objects.values()
                           if o.category == c.value and o.id != node.id]
@@ -163,9 +162,8 @@ class TargetManager:
                         break
                 if not holds and len(others) == 0:
                     return None
-                ok &= holds
-                by_relation |= not holds
                 if not holds:
+                    unmet.add(c.kind)
                     # The nearer the nearest anchor, the likelier a misjudged relation.
                     d = min(float(np.linalg.norm(np.subtract(o.center, node.center)))
                             for o in others)
@@ -183,16 +181,16 @@ class TargetManager:
                 holds = match >= 0.75
                 if not holds and not final:
                     return None
-                ok &= holds
-                by_other |= not holds
-                near *= 1.0 if holds else match
-        self.verdicts[node.id] = bool(ok)
-        if not ok:
+                if not holds:
+                    unmet.add(c.kind)
+                    near *= match
+        self.verdicts[node.id] = not unmet
+        if unmet:
             self.unmet[node.id] = near
             graph.reject(node.id)
-            if by_relation and not by_other:
+            if unmet == {"relation"}:
                 self._relation_views[node.id] = self._relation_view(node, graph)
-        return bool(ok)
+        return not unmet
 
 
 def _box(node: ObjectNode) -> np.ndarray:
