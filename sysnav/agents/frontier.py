@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from sysnav.agents.mid_level import AgentParts
+from sysnav.planning.contexts import object_info
 from sysnav.planning.frontiers import Frontier, frontier_clusters
-from sysnav.planning.targets import object_info
 from sysnav.reasoning.protocol import RoomInfo
 from sysnav.scene.graph import ObjectNode
 from sysnav.types import Observation

@@ -1,6 +1,6 @@
 """SysNav's mid level (paper Sec. IV-B): rooms as the planning unit.
 
-Rooms are typed by the reasoner as objects turn up in them; the room policy decides which
+Rooms are typed by the reasoner once covered (``RoomTyping``); the room policy decides which
 room to explore (early stop, room query) and the in-room explorer hands out the next
 coverage viewpoint inside it; a room not entered yet is entered at its most open cell near
 its centroid; when no room has anything left, the nearest frontier.
@@ -13,7 +13,7 @@ from scipy import ndimage
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.planning.exploration import InRoomExplorer
-from sysnav.planning.room_policy import RoomPolicy, room_info
+from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
 from sysnav.scene.graph import ObjectNode, RoomNode
@@ -42,7 +42,6 @@ class RoomExploration:
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
-        self._typed: dict[str, tuple[int, tuple[str, ...], tuple[str, float]]] = {}
 
     @property
     def current_room(self) -> str | None:
@@ -68,24 +67,12 @@ class RoomExploration:
                                      pano.fov))
 
     def _type_rooms(self) -> None:
+        """Covered rooms are typed from all they showed (``RoomTyping``); the others when a
+        room constraint asks."""
         g = self.parts.builder.graph
-        for room in g.rooms.values():
-            objects = g.objects_in(room.id)
-            n = len(objects)
-            last = self._typed.get(room.id)
-            if n == 0 or (last is not None and last[0] == n):
-                continue
-            kinds = tuple(sorted({o.category for o in objects}))
-            held = (room.type, room.type_confidence)
-            if last is not None and last[1] == kinds and last[2] == held:
-                # One more of a kind already seen there, and the room still holds the type
-                # given for those kinds (a room the builder remade would not): the same
-                # evidence, the same answer.
-                self._typed[room.id] = (n, kinds, held)
-                continue
-            ans = self.parts.reasoner.room_category(room_info(g, room, np.zeros(2)))
-            g.set_room_type(room.id, ans.type, ans.confidence)
-            self._typed[room.id] = (n, kinds, (ans.type, ans.confidence))
+        for rid, room in g.rooms.items():
+            if room.state == "covered":
+                self.parts.targets.typing.settle(g, rid)
 
     def _glimpses_by_room(self) -> dict[str, list[ObjectInfo]]:
         out: dict[str, list[ObjectInfo]] = {}

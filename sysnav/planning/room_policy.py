@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysnav.planning.targets import object_info
+from sysnav.planning.contexts import room_info
 from sysnav.reasoning.protocol import ObjectInfo, Reasoner, RoomInfo
 from sysnav.scene.graph import RoomNode, SceneGraph
 from sysnav.types import Goal
@@ -24,14 +24,6 @@ from sysnav.types import Goal
 class RoomPolicyConfig:
     early_stop: bool = True
     max_early_stop: int = 2
-
-
-def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray,
-              glimpses: list[ObjectInfo] | None = None) -> RoomInfo:
-    objs = [object_info(o) for o in graph.objects_in(room.id)]
-    return RoomInfo(room.id, room.type, room.type_confidence, objs,
-                    float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
-                    room.state, room.centroid, room.polygon, glimpses=list(glimpses or []))
 
 
 class RoomPolicy:

@@ -15,8 +15,10 @@ from scipy import ndimage
 
 from sysnav.grid import GridSpec
 from sysnav.perception.instances import ObjectInstance
+from sysnav.planning.contexts import object_info
 from sysnav.planning.exploration import line_of_sight
-from sysnav.reasoning.protocol import ObjectInfo, Reasoner
+from sysnav.planning.room_typing import RoomTyping
+from sysnav.reasoning.protocol import Reasoner
 from sysnav.reasoning.relations import NEAR, gap_2d
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
@@ -33,18 +35,11 @@ RECHECK_RANGE = NEAR + 0.5
 RECHECK_MOVE = 0.1
 
 
-def object_info(node: ObjectNode, inst: ObjectInstance | None = None) -> ObjectInfo:
-    """What the reasoner is told of an object node (with its best view when the instance
-    is given)."""
-    image = inst.best_view if inst is not None else None
-    return ObjectInfo(node.id, node.category, node.confidence, node.center, node.size,
-                      dict(node.attributes), image)
-
-
 class TargetManager:
     def __init__(self, reasoner: Reasoner, goal: Goal) -> None:
         self.reasoner = reasoner
         self.goal = goal
+        self.typing = RoomTyping(reasoner)
         self.verdicts: dict[str, bool] = {}
         self.deferred: dict[str, tuple[float, int]] = {}
         self.unmet: dict[str, float] = {}
@@ -170,6 +165,8 @@ class TargetManager:
                     near *= 0.5 / (1.0 + d)
             elif c.kind == "room":
                 room = graph.rooms.get(node.room or "")
+                if room is not None:
+                    self.typing.settle(graph, room.id)
                 if room is None or room.type == "unknown":
                     return None
                 # A room's type firms up as its objects turn up: until the room is covered,
