@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from sysnav.agents.mid_level import AgentParts
+from sysnav.agents.protocol import Phase
 from sysnav.planning.contexts import object_info
 from sysnav.planning.frontiers import Frontier, frontier_clusters
 from sysnav.reasoning.protocol import RoomInfo
@@ -72,6 +73,9 @@ class FrontierExploration:
             if d[k] < 1.0:
                 return frontiers[k]
         return frontiers[0]
+
+    def phase(self, here: np.ndarray) -> Phase:
+        return Phase.EXPLORE
 
     def next_waypoint(self, t: float, here: np.ndarray) -> np.ndarray | None:
         frontiers = self._frontiers(here)

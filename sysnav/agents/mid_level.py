@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from sysnav.agents.config import SysNavConfig
+from sysnav.agents.protocol import Phase
 from sysnav.control.base_autonomy import BaseAutonomy
 from sysnav.embodiments import Embodiment
 from sysnav.perception.pipeline import Perception
@@ -132,6 +133,10 @@ class MidLevel(Protocol):
     def failed(self, waypoint: np.ndarray) -> None: ...
 
     def next_waypoint(self, t: float, here: np.ndarray) -> np.ndarray | None: ...
+
+    def phase(self, here: np.ndarray) -> Phase:
+        """What exploring from ``here`` toward the current waypoint is for."""
+        ...
 
     @property
     def current_room(self) -> str | None: ...

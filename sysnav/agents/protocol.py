@@ -29,6 +29,19 @@ class Mode(StrEnum):
     DONE = "done"
 
 
+class Phase(StrEnum):
+    """Where an agent's path and time go (the result line's breakdown): driving to a room
+    to search (transit), covering the room it is in (coverage), frontier exploration with no
+    room to cover (explore: the baselines, and SysNav once no room has anything left),
+    approaching a candidate, confirming it close up."""
+
+    TRANSIT = "transit"
+    COVERAGE = "coverage"
+    EXPLORE = "explore"
+    APPROACH = "approach"
+    CONFIRM = "confirm"
+
+
 class StopReason(StrEnum):
     STOPPED = "stopped"
     GAVE_UP = "gave_up"
@@ -55,6 +68,8 @@ class AgentArtifacts:
     waypoint: np.ndarray | None = None
     reasoner_calls_by_kind: dict[str, int] = field(default_factory=dict)
     path: np.ndarray | None = None
+    path_by_phase: dict[str, float] = field(default_factory=dict)
+    time_by_phase: dict[str, float] = field(default_factory=dict)
 
 
 class Agent(Protocol):

@@ -12,6 +12,7 @@ import numpy as np
 from scipy import ndimage
 
 from sysnav.agents.mid_level import AgentParts
+from sysnav.agents.protocol import Phase
 from sysnav.planning.exploration import InRoomExplorer
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import ObjectInfo
@@ -42,6 +43,7 @@ class RoomExploration:
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
+        self._purpose = Phase.TRANSIT
 
     @property
     def current_room(self) -> str | None:
@@ -129,6 +131,7 @@ class RoomExploration:
             room = g.rooms[rid]
             mask = builder.dense_mask(room.mask, occ.grid)
             if builder.room_at(here) != rid and room.state == "unvisited":
+                self._purpose = Phase.TRANSIT
                 return self._room_entry(room, mask)
             with parts.timed("explore"):
                 plan = self.explorer.plan(occ.grid, occ.free(), occ.blocked(parts.body), mask,
@@ -136,6 +139,7 @@ class RoomExploration:
             if len(plan.waypoints):
                 g.set_room_state(rid, "exploring")
                 self._view = (plan.waypoints[0], plan.views[0])
+                self._purpose = Phase.COVERAGE
                 return plan.waypoints[0]
             if room.state != "covered":
                 parts.event(t, f"{rid} covered")
@@ -144,7 +148,15 @@ class RoomExploration:
             if nxt is None:
                 break
             parts.event(t, f"room query: go to {nxt}")
+        self._purpose = Phase.EXPLORE
         return self._frontier(here)
+
+    def phase(self, here: np.ndarray) -> Phase:
+        """Coverage while in the room being covered; on the way to it, transit."""
+        if self._purpose is Phase.COVERAGE and \
+                self.parts.builder.room_at(here) != self.policy.current:
+            return Phase.TRANSIT
+        return self._purpose
 
     def _room_entry(self, room: RoomNode, mask: np.ndarray) -> np.ndarray:
         """The room's most open cell near its centroid: a safe first waypoint inside it."""

@@ -24,7 +24,7 @@ import numpy as np
 
 from sysnav.agents.config import SysNavConfig
 from sysnav.agents.mid_level import AgentParts, MidLevel
-from sysnav.agents.protocol import AgentArtifacts, Mode, StopReason
+from sysnav.agents.protocol import AgentArtifacts, Mode, Phase, StopReason
 from sysnav.control.base_autonomy import BaseAutonomy, NavStatus
 from sysnav.control.motion import as_discrete
 from sysnav.embodiments import Embodiment
@@ -103,6 +103,9 @@ class SysNavAgent:
         self.plan_clock = PlanClock(pace=cfg.agent.pace, max_wait=cfg.agent.pace_wait)
         self._graph_at = -1e9
         self._rooms_at = -1e9
+        self._phase: tuple[Phase | None, float, np.ndarray] | None = None
+        self._path_by_phase: dict[str, float] = {}
+        self._time_by_phase: dict[str, float] = {}
 
     def artifacts(self) -> AgentArtifacts:
         parts = self.parts
@@ -120,7 +123,9 @@ class SysNavAgent:
             timings, list(parts.detections),
             None if parts.nav.waypoint is None else np.array(parts.nav.waypoint, dtype=float),
             dict(self.reasoner.log.by_kind()),
-            None if parts.nav.path is None else np.array(parts.nav.path, dtype=float))
+            None if parts.nav.path is None else np.array(parts.nav.path, dtype=float),
+            {k: round(v, 3) for k, v in self._path_by_phase.items()},
+            {k: round(v, 2) for k, v in self._time_by_phase.items()})
 
     def retarget(self, goal: Goal) -> None:
         """The next goal on the same map and scene graph. Rejections are cleared (they
@@ -150,10 +155,31 @@ class SysNavAgent:
 
     def act(self, obs: Observation) -> Command:
         t0 = time.perf_counter()
+        here = np.array([obs.pose.x, obs.pose.y])
+        self._account(obs.t, here)
         cmd = as_discrete(self._act(obs), self.body)
         self._last = (obs.t, cmd)
+        self._phase = (self._phase_now(here), obs.t, here)
         self.parts.timings.setdefault("step", []).append((time.perf_counter() - t0) * 1000)
         return cmd
+
+    def _account(self, t: float, here: np.ndarray) -> None:
+        """The move and time since the last step, to the phase that step was in."""
+        if self._phase is None or self._phase[0] is None:
+            return
+        phase, t_last, at = self._phase
+        self._path_by_phase[phase] = self._path_by_phase.get(phase, 0.0) + \
+            float(np.linalg.norm(here - at))
+        self._time_by_phase[phase] = self._time_by_phase.get(phase, 0.0) + (t - t_last)
+
+    def _phase_now(self, here: np.ndarray) -> Phase | None:
+        if self.mode is Mode.APPROACH:
+            return Phase.APPROACH
+        if self.mode is Mode.CONFIRM:
+            return Phase.CONFIRM
+        if self.mode is Mode.EXPLORE:
+            return self.mid.phase(here)
+        return None
 
     def _tried(self, obs: Observation) -> tuple[float, float] | None:
         """The move the last command asked for, as a world heading and a distance (None for

@@ -22,8 +22,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sysnav.cli import (bench_cmd, episodes_cmd, eval_cmd, ros2_cmd, run_cmd,
-                            world_cmd)
+    from sysnav.cli import (bench_cmd, compare_cmd, episodes_cmd, eval_cmd, ros2_cmd,
+                            run_cmd, world_cmd)
 
     parser = _Parser(prog="sysnav", description="SysNav object navigation: worlds, simulation, "
                                                 "agents and evaluation.")
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     run_cmd.register(sub)
     eval_cmd.register(sub)
     bench_cmd.register(sub)
+    compare_cmd.register(sub)
     ros2_cmd.register(sub)
     return parser
 

@@ -21,6 +21,27 @@ def spt(success: bool, time_s: float, time_limit_s: float) -> float:
     return float(max(0.0, 1.0 - time_s / time_limit_s))
 
 
+def phase_means(results: list[dict[str, Any]], key: str) -> dict[str, float]:
+    """Per phase, the mean over the episodes that report ``key`` (``path_by_phase`` or
+    ``time_by_phase``), an episode without a phase counting 0 there."""
+    rows = [r[key] for r in results if r.get(key) is not None]
+    phases = sorted({k for row in rows for k in row})
+    return {k: round(sum(float(row.get(k, 0.0)) for row in rows) / len(rows), 3)
+            for k in phases} if rows else {}
+
+
+def timeline(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """Of the episodes with a target: in how many it was in view, glimpsed and confirmed,
+    and the median time of each."""
+    rows = [r["target"] for r in results if r.get("target")]
+    out: dict[str, Any] = {"episodes": len(rows)}
+    for k in ("seen_s", "glimpsed_s", "confirmed_s"):
+        ts = [row[k] for row in rows if row.get(k) is not None]
+        out[k[:-2]] = len(ts)
+        out[f"median_{k}"] = round(float(np.median(ts)), 1) if ts else None
+    return out
+
+
 def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
     """SR, SPL, SPT, AT and the counts over a set of result lines."""
     n = len(results)
@@ -60,6 +81,9 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
             "reasoner_cost": round(sum(float(r.get("reasoner_cost") or 0.0) for r in results), 6),
             "reasoner_budget_spent": sum(1 for r in results if r.get("reasoner_budget_spent")),
             "collisions": sum(int(r.get("collisions") or 0) for r in results),
+            "path_by_phase_per_episode": phase_means(results, "path_by_phase"),
+            "time_by_phase_per_episode": phase_means(results, "time_by_phase"),
+            "target_timeline": timeline(results),
             "stop_reasons": dict(sorted(stops.items())),
             "failures": dict(sorted(failures.items()))}
 

@@ -23,6 +23,10 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _secs(v: float | None) -> str:
+    return "-" if v is None else f"{v:.1f}"
+
+
 def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
     lines = [f"| {name} | episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep | failures |",
              "|---|---|---|---|---|---|---|---|"]
@@ -49,6 +53,28 @@ def _reasoner_table(summary: dict[str, Any]) -> list[str]:
                      f"{g.get('reasoner_tokens_in', 0)} | {g.get('reasoner_tokens_out', 0)} | "
                      f"{g.get('reasoner_cost', 0.0):.4f} | {_fmt(lat.get('mean'))} | "
                      f"{_fmt(lat.get('p95'))} |")
+    return lines
+
+
+PHASES = ("transit", "coverage", "explore", "approach", "confirm")
+
+
+def phase_table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
+    """Per group (agent, suite), the mean path and time per episode in each phase, and the
+    target's time line."""
+    lines = [f"| {name} | path (m): " + " / ".join(PHASES) + " | time (s): " +
+             " / ".join(PHASES) + " | target in view / glimpsed / confirmed (episodes) | "
+             "median time (s) |", "|---|---|---|---|---|"]
+    for k, g in groups.items():
+        path, time = g.get("path_by_phase_per_episode") or {}, \
+            g.get("time_by_phase_per_episode") or {}
+        tl = g.get("target_timeline") or {}
+        lines.append(f"| {k} | " + " / ".join(f"{path.get(p, 0.0):.1f}" for p in PHASES) +
+                     " | " + " / ".join(f"{time.get(p, 0.0):.1f}" for p in PHASES) + " | "
+                     f"{tl.get('seen', 0)} / {tl.get('glimpsed', 0)} / {tl.get('confirmed', 0)}"
+                     f" of {tl.get('episodes', 0)} | "
+                     + " / ".join(_secs(tl.get(f"median_{p}_s")) for p in
+                                  ("seen", "glimpsed", "confirmed")) + " |")
     return lines
 
 
@@ -153,6 +179,15 @@ def write_report(out: Path, summary: dict[str, Any], results: list[dict[str, Any
              "confirmed but rejected, accepted but not reached, stopped at a wrong object): "
              + (", ".join(f"{k} {v}" for k, v in summary.get("failures", {}).items())
                 or "none"), "",
+             "## Where the path goes", "",
+             "Per episode: the path and time spent driving to a room to search (transit), "
+             "covering the room the robot is in (coverage), exploring frontiers with no room "
+             "to cover (explore), approaching a candidate and confirming it; and when a target "
+             "was first in view (any pixel of it in a view the detector was given), glimpsed "
+             "(reported under the goal's category) and confirmed (an object node of the goal's "
+             "category on it).", "",
+             *phase_table(summary.get("by_agent", {}), "agent"), "",
+             *phase_table(summary["by_difficulty"], "difficulty"), "",
              "## By difficulty", "", *_table(summary["by_difficulty"], "difficulty"), "",
              "![SR and SPL by difficulty](by_difficulty.png)", "",
              "## By category", "", *_table(summary["by_category"], "category"), "",

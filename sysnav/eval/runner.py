@@ -19,13 +19,14 @@ from sysnav.control.base_autonomy import NavStatus
 from sysnav.eval.assemble import Assembled
 from sysnav.eval.episodes import Episode
 from sysnav.eval.metrics import spl, spt
+from sysnav.eval.timeline import TargetTimeline
 from sysnav.reasoning.transcript import TranscriptWriter
 from sysnav.sim.scoring import BeliefObject, EpisodeScorer, failure_kind
 from sysnav.sim.simulator import SimConfig, Simulator
 from sysnav.types import Goal, Pose
 
 OPTIONAL = ("failure", "error", "traceback", "category", "goal_kind", "picture", "index",
-            "world", "reasoner_budget_spent")
+            "world", "reasoner_budget_spent", "path_by_phase", "time_by_phase", "target")
 
 
 @dataclass
@@ -55,6 +56,11 @@ class EpisodeResult:
     wall_time_s: float = 0.0
     steps: int = 0
     first_contact: dict[str, float] | None = None
+    # Path (m) and time (s) per ``agents.protocol.Phase``, and the target's room and when
+    # it was first in view, glimpsed and confirmed (``eval.timeline``).
+    path_by_phase: dict[str, float] | None = None
+    time_by_phase: dict[str, float] | None = None
+    target: dict[str, Any] | None = None
     failure: str | None = None
     error: str | None = None
     traceback: str | None = None
@@ -124,6 +130,8 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
             log.sink = writer
         sim = Simulator(parts.scene, parts.body, sim_config, seed)
         scorer = EpisodeScorer(parts.scene, parts.body, episode.target_ids)
+        timeline = TargetTimeline(parts.scene.world, parts.detector, episode.target_ids,
+                                  parts.goal.category)
         start = Pose(episode.start[0], episode.start[1], 0.0, episode.start[2])
         shortest = scorer.shortest_path(start)
         obs = sim.reset(start)
@@ -134,6 +142,7 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
         while sim.t < episode.time_limit_s:
             log.t = obs.t
             cmd = agent.act(obs)
+            timeline.step(obs.t, agent)
             if recorder is not None:
                 recorder.step(obs, agent.artifacts(), log.records)
             if cmd.stop:
@@ -175,6 +184,9 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
                                          "reason": spent.error}
         res.collisions = sim.collisions
         res.first_contact = sim.first_contact
+        res.path_by_phase = dict(sorted(art.path_by_phase.items()))
+        res.time_by_phase = dict(sorted(art.time_by_phase.items()))
+        res.target = timeline.as_dict(episode.start[:2]) or None
         res.steps = sim.steps
         if not success:
             res.failure = _failure(parts, episode, art, reason)

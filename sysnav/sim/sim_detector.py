@@ -73,10 +73,18 @@ class SimDetector:
         self._size = np.array([max(objs[t].size) if t in objs else 0.0 for t in mesh.tags])
         self._surface = np.array([t.startswith("wall") or t in objs for t in mesh.tags])
         self._tags = list(mesh.tags)
+        self._index = {t: i for i, t in enumerate(mesh.tags)}
         self._n = n
+        # Whether any pixel of each instance has been in a view handed to the detector,
+        # whatever was prompted (read by the harness for when a target was first in view).
+        self._in_view = np.zeros(n, dtype=bool)
         # World object id -> the labels it was reported under: the scorer's record of what
         # the robot was shown (read by the harness only, never by the agent).
         self.reported: dict[str, set[str]] = {}
+
+    def in_view(self, object_ids: list[str]) -> bool:
+        """Whether any pixel of any of the objects has been in a view so far."""
+        return any(self._in_view[self._index[i]] for i in object_ids if i in self._index)
 
     def p_detect(self, distance: np.ndarray, size: np.ndarray, pixels: np.ndarray) -> np.ndarray:
         nz = self.noise
@@ -122,6 +130,7 @@ class SimDetector:
         # in pixel order as they would without them.
         shifted = instance.ravel() + 1
         counts = np.bincount(shifted, minlength=self._n + 1)[1:]
+        self._in_view |= counts > 0
         dsum = np.bincount(shifted, weights=depth.ravel(), minlength=self._n + 1)[1:]
         tags = np.flatnonzero(counts)
         cats = self._category[tags]
