@@ -123,7 +123,7 @@ def test_a_room_with_only_a_glimpse_of_the_goal_is_asked_about_with_the_glimpse(
     there is news again."""
     g = _graph()
     reasoner = ScriptedReasoner(switch=False)
-    policy = RoomPolicy(reasoner, GOAL)
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=2))
     policy.current = "a"
     glimpse = ObjectInfo("obj_9", "toilet", 0.55, (0.0, 0.0, 0.4), (0.5, 0.5, 0.8))
     policy.glimpses = {"c": [glimpse]}

@@ -110,17 +110,18 @@ def test_a_replay_that_goes_its_own_way_names_the_question(tmp_path, world_file)
     first = tmp_path / "prior"
     assert _run(world_file, first).returncode == 0
     lines = (first / "reasoner.jsonl").read_text().splitlines()
-    kept = [lines[0]] + [x for x in lines[1:] if json.loads(x).get("kind") != "room_category"]
+    kind = next(json.loads(x)["kind"] for x in lines[1:] if "kind" in json.loads(x))
+    kept = [lines[0]] + [x for x in lines[1:] if json.loads(x).get("kind") != kind]
     (first / "cut.jsonl").write_text("\n".join(kept) + "\n")
     r = _run(world_file, tmp_path / "a", "--reasoner", f"replay:{first / 'cut.jsonl'}")
     assert r.returncode == 1
     err = json.loads((tmp_path / "a" / "episode.json").read_text())["error"]
-    assert "holds no room_category question" in err
+    assert f"holds no {kind} question" in err
     r = _run(world_file, tmp_path / "b", "--reasoner", f"replay:{first / 'cut.jsonl'}",
              "--replay-missing", "prior")
     assert r.returncode == 0, r.stderr
     _, rows = read_transcript(tmp_path / "b" / "reasoner.jsonl")
-    filled = [r for r in rows if r["kind"] == "room_category"]
+    filled = [r for r in rows if r["kind"] == kind]
     assert filled and all(r["fallback"] and "not in the transcript" in r["error"]
                           for r in filled)
     missing = run_cli("run", "--world", str(world_file), "--goal", "bed", "--reasoner",
@@ -160,26 +161,27 @@ def test_a_token_budget_runs_out_mid_episode_and_the_eval_reports_the_cost(tmp_p
     out = tmp_path / "eval"
     r = run_cli("eval", "--episodes", str(eps), "--reasoner", "vlm",
                 "--vlm-base-url", vlm.url, "--vlm-model", "test-model",
-                "--vlm-max-tokens", "3000", "--vlm-price-in", "0.5", "--vlm-price-out", "1.5",
+                "--vlm-max-tokens", "300", "--vlm-price-in", "0.5", "--vlm-price-out", "1.5",
                 "--no-pictures", "--quiet", "--out", str(out),
                 env_vars={"SYSNAV_VLM_API_KEY": SECRET})
     assert r.returncode == 0, r.stderr
     results = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
     spent = [x for x in results if x.get("reasoner_budget_spent")]
-    assert spent, "3,000 tokens should not last an episode"
+    assert spent, "300 tokens, about one question's worth, should not last an episode"
     for res in spent:
         when = res["reasoner_budget_spent"]
-        assert "token budget of 3000 per episode spent" in when["reason"]
+        assert "token budget of 300 per episode spent" in when["reason"]
         _, rows = read_transcript(out / "transcripts" / f"{res['id']}.jsonl")
-        before = [x for x in rows if x["t"] < when["t"]]
-        after = [x for x in rows if x["t"] > when["t"]]
+        first = next(k for k, x in enumerate(rows) if x["budget"])
+        assert rows[first]["t"] == when["t"]
+        before, after = rows[:first], rows[first:]
         assert before and not any(x["fallback"] for x in before)
         # Afterwards nothing reaches the endpoint: the prior decides, or the client's cache
         # answers a question asked before (which costs nothing).
         assert any(x["fallback"] for x in after)
         assert all((x["fallback"] and "token budget" in x["error"]) or
                    (x["raw"] is None and x["usage"] is None) for x in after)
-        assert res["reasoner_tokens_in"] >= 3000 * 0.5 and res["reasoner_cost"] > 0
+        assert res["reasoner_tokens_in"] >= 300 and res["reasoner_cost"] > 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["reasoner_budget_spent"] == len(spent)
     assert summary["reasoner_tokens_in"] == sum(x["reasoner_tokens_in"] for x in results)

@@ -1,6 +1,6 @@
 """SysNav's mid level (paper Sec. IV-B): rooms as the planning unit.
 
-Rooms are typed by the reasoner once covered (``RoomTyping``); the room policy decides which
+Rooms are typed only when a room constraint asks (``RoomTyping``); the room policy decides which
 room to explore (early stop, room query) and the in-room explorer hands out the next
 coverage viewpoint inside it; a room not entered yet is entered at its most open cell near
 its centroid; when no room has anything left, the nearest frontier.
@@ -68,14 +68,6 @@ class RoomExploration:
                                      self.parts.config.exploration.seen_rays, pano.pose.yaw,
                                      pano.fov))
 
-    def _type_rooms(self) -> None:
-        """Covered rooms are typed from all they showed (``RoomTyping``); the others when a
-        room constraint asks."""
-        g = self.parts.builder.graph
-        for rid, room in g.rooms.items():
-            if room.state == "covered":
-                self.parts.targets.typing.settle(g, rid)
-
     def _glimpses_by_room(self) -> dict[str, list[ObjectInfo]]:
         out: dict[str, list[ObjectInfo]] = {}
         for info in self.parts.glimpses():
@@ -86,7 +78,6 @@ class RoomExploration:
 
     def on_graph(self, t: float, new_rooms: list[str], here: np.ndarray,
                  exploring: bool) -> bool:
-        self._type_rooms()
         self.policy.glimpses = self._glimpses_by_room()
         builder = self.parts.builder
         g = builder.graph

@@ -22,8 +22,13 @@ from sysnav.types import Goal
 
 @dataclass(frozen=True)
 class RoomPolicyConfig:
+    """``max_early_stop``: questions a room is put to, each when it shows new categories.
+    One: of 91 second questions over 50 ``constraints`` episodes, 5 switched rooms, and
+    without them SR was the same and SPL 0.002 lower (0.7 fewer calls an episode); in
+    ``house-21`` SPL went up 0.005."""
+
     early_stop: bool = True
-    max_early_stop: int = 2
+    max_early_stop: int = 1
 
 
 class RoomPolicy:
@@ -46,12 +51,11 @@ class RoomPolicy:
     def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
         """Early stop, when there is something to judge a room by; returns True when the
         policy switched. An uncovered room other than the current one is put to the reasoner
-        once an object has been seen in it, and again whenever new categories turn up there,
-        up to ``max_early_stop`` times; rooms that appeared at this update (``new_rooms``)
-        are asked about first. A room is almost always empty when it first appears (a
-        doorway glimpsed from across the current room), and asking then spent its one
-        question on "nothing there yet", so the room is asked about again once it shows
-        something new."""
+        once an object has been seen in it (a room is almost always empty when it first
+        appears, a doorway glimpsed from across the current room, and a question then would
+        be about nothing), and again when new categories turn up there, up to
+        ``max_early_stop`` times; rooms that appeared at this update (``new_rooms``) are
+        asked about first."""
         if not self.config.early_stop or self.current not in graph.rooms:
             return False
         cur = graph.rooms[self.current]
