@@ -3,11 +3,10 @@
 Room types are room-level knowledge (paper Sec. IV-A, a room node's category), and each
 question costs a VLM user seconds and money. Typing every room whenever a new kind of object
 turned up in it asked 12 times an episode in 3.7 rooms (``house-21``), most of them about
-rooms half seen through a doorway, whose answers the next object overturned. The early-stop
-and room-query questions do not need a type (they show the room's objects), so a room is
-typed when its evidence is complete, once it is covered, and on demand when a room
-constraint is checked against it; asked again only when it has been covered since, or its
-kinds of object have doubled since the last answer.
+rooms half seen through a doorway, whose answers the next object overturned, and no decision
+read them: the early-stop and room-query questions show a room's objects. So a room is typed
+when a room constraint is checked against a candidate in it, and asked again only once it
+has been covered since the last answer or its kinds of object have doubled.
 """
 
 from __future__ import annotations
