@@ -20,11 +20,13 @@ class ScriptedReasoner:
         self.switch, self.pick = switch, pick
         self.asked: list[tuple[str, str]] = []
         self.news: list[dict] = []
+        self.current: list[dict] = []
         self.queried: list[list[str]] = []
 
     def early_stop(self, current: RoomInfo, new: RoomInfo, goal: Goal) -> EarlyStop:
         self.asked.append((current.id, new.id))
         self.news.append(new.summary())
+        self.current.append(current.summary())
         return EarlyStop(self.switch, "scripted")
 
     def room_query(self, candidates: list[RoomInfo], goal: Goal,
@@ -160,3 +162,87 @@ def test_a_room_that_shows_something_is_weighed_against_the_nearest_unseen_room(
     switching = RoomPolicy(ScriptedReasoner(switch=True), GOAL)
     switching.current = "a"
     assert switching.on_news(g, [], robot) and switching.current == "c"
+
+
+def test_the_current_room_is_weighed_again_as_its_coverage_passes_each_milestone():
+    """A room that shows nothing new is still put against the rest once half of what was
+    left of it on entry, and again once three quarters, is covered without the target;
+    against the nearest unseen room, or the nearest one not half covered when every room
+    shows something; told how much it has searched. A room holding a candidate is not."""
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL)
+    share = {"a": 0.2, "b": 0.6}
+    policy.coverage = lambda rid: share.get(rid, 0.0)
+    policy.current = "a"
+    robot = np.array([2.2, 0.0])
+    _see(g, "a", "bed")
+    policy.on_news(g, [], robot)
+    assert reasoner.asked == [("a", "c")]
+    policy.on_news(g, [], robot)
+    share["a"] = 0.55
+    policy.on_news(g, [], robot)
+    assert len(reasoner.asked) == 1, "0.35 of the 0.8 left on entry: not half yet"
+    share["a"] = 0.62
+    policy.on_news(g, [], robot)
+    policy.on_news(g, [], robot)
+    assert reasoner.asked == [("a", "c")] * 2
+    assert reasoner.current[-1]["covered_fraction"] == 0.52  # 0.42 of the 0.8 left
+    _see(g, "b", "sink")
+    _see(g, "c", "sink")
+    policy.on_news(g, [], robot)
+    assert sorted(reasoner.asked[-2:]) == [("a", "b"), ("a", "c")], "news from both"
+    reasoner.asked.clear()
+    share["a"] = 0.8
+    policy.on_news(g, [], robot)
+    assert reasoner.asked == [("a", "c")], "b is more than half covered already"
+    share["a"] = 0.95
+    policy.on_news(g, [], robot)
+    assert len(reasoner.asked) == 1, "two milestones, two questions"
+
+    held = RoomPolicy(ScriptedReasoner(switch=False), GOAL)
+    held.coverage = lambda rid: share.get(rid, 0.0)
+    held.current = "b"
+    _see(g, "b", "toilet")
+    held.on_news(g, [], robot)
+    share["b"] = 1.0
+    asked = list(held.reasoner.asked)
+    held.on_news(g, [], robot)
+    assert held.reasoner.asked == asked, "a candidate is here: nothing to weigh"
+
+
+def test_a_room_half_covered_without_the_target_reads_as_a_poorer_bet():
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner, uncovered_odds
+
+    assert uncovered_odds(0.0) == 1.0 and uncovered_odds(1.0) == 0.0
+    assert abs(uncovered_odds(0.5) - 2 / 3) < 1e-9
+    prior = PriorReasoner(shared_encoder(), rooms="home")
+    goal = Goal("toilet", [], "toilet")
+    objs = [ObjectInfo(f"o{i}", c, 0.9, (0.0, 0.0, 0.5), (0.5, 0.5, 0.5))
+            for i, c in enumerate(("sink", "towel"))]
+    fresh = prior.relevance(RoomInfo("r", objects=objs), goal)
+    half = prior.relevance(RoomInfo("r", objects=objs, coverage=0.5), goal)
+    assert fresh > 0 and abs(half - fresh * 2 / 3) < 1e-6
+    found = [*objs, ObjectInfo("o9", "toilet", 0.9, (0.0, 0.0, 0.4), (0.5, 0.5, 0.8))]
+    assert prior.relevance(RoomInfo("r", objects=found, coverage=0.9), goal) > 1.0, \
+        "a room where the goal is seen stays the place to be"
+
+
+def test_a_room_left_halfway_is_told_of_as_half_searched():
+    """Once the robot switches out of a room it has searched halfway, a question about that
+    room says so, as it did while the room was the current one."""
+    g = _graph()
+    reasoner = ScriptedReasoner(switch=True)
+    policy = RoomPolicy(reasoner, GOAL)
+    share = {"a": 0.0}
+    policy.coverage = lambda rid: share.get(rid, 0.0)
+    policy.current = "a"
+    robot = np.array([2.2, 0.0])
+    policy.on_news(g, [], robot)
+    share["a"] = 0.6
+    assert policy.on_news(g, [], robot) and policy.current == "c"
+    assert reasoner.current[-1]["covered_fraction"] == 0.6
+    _see(g, "a", "bed")
+    policy.on_news(g, [], robot)
+    assert reasoner.asked[-1] == ("c", "a") and reasoner.news[-1]["covered_fraction"] == 0.6

@@ -40,6 +40,7 @@ class RoomExploration:
         self.explorer = InRoomExplorer(parts.body.radius, cfg.exploration,
                                        np.random.default_rng(parts.seed))
         self.policy = RoomPolicy(parts.reasoner, parts.goal, cfg.room_policy)
+        self.policy.coverage = self.coverage
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
@@ -57,6 +58,24 @@ class RoomExploration:
             self.seen = realign(self.seen, self._seen_grid, grid)
         self._seen_grid = grid
         self.seen = merge_sorted(self.seen, cells)
+
+    def coverage(self, rid: str) -> float:
+        """The share of the room's floor cells that a viewpoint has covered."""
+        room = self.parts.builder.graph.rooms.get(rid)
+        grid = self.parts.builder.grid
+        if room is None or not len(room.mask) or self._seen_grid is None or grid is None:
+            return 0.0
+        cells, sg = room.mask, self._seen_grid
+        if grid != sg:
+            r, c = np.divmod(room.mask, grid.cols)
+            r = r + int(round((grid.origin_y - sg.origin_y) / sg.resolution))
+            c = c + int(round((grid.origin_x - sg.origin_x) / sg.resolution))
+            ok = (r >= 0) & (r < sg.rows) & (c >= 0) & (c < sg.cols)
+            cells = r[ok] * sg.cols + c[ok]
+        if not len(self.seen) or not len(cells):
+            return 0.0
+        at = np.minimum(np.searchsorted(self.seen, cells), len(self.seen) - 1)
+        return float(np.count_nonzero(self.seen[at] == cells)) / len(room.mask)
 
     def on_panorama(self, obs: Observation) -> None:
         occ = self.parts.perception.map

@@ -18,10 +18,12 @@ def object_info(node: ObjectNode, inst: ObjectInstance | None = None) -> ObjectI
 
 
 def room_info(graph: SceneGraph, room: RoomNode, robot: np.ndarray,
-              glimpses: list[ObjectInfo] | None = None) -> RoomInfo:
-    """A room node with its objects, its distance from ``robot`` and the goal's glimpses
-    there."""
+              glimpses: list[ObjectInfo] | None = None, coverage: float | None = None
+              ) -> RoomInfo:
+    """A room node with its objects, its distance from ``robot``, the goal's glimpses there
+    and how much of it has been covered."""
     objs = [object_info(o) for o in graph.objects_in(room.id)]
     return RoomInfo(room.id, room.type, room.type_confidence, objs,
                     float(np.linalg.norm(np.asarray(room.centroid) - robot)), room.area,
-                    room.state, room.centroid, room.polygon, glimpses=list(glimpses or []))
+                    room.state, room.centroid, room.polygon, glimpses=list(glimpses or []),
+                    coverage=coverage)

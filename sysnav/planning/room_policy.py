@@ -3,13 +3,17 @@
 Early-stop mode: while room i is explored and something is seen in another uncovered room j,
 the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times);
 what room i shows is also weighed against the nearest uncovered room nothing is seen in yet,
-so that a room that reads as a poor place for the goal is left for the unseen building.
+so that a room that reads as a poor place for the goal is left for the unseen building, and
+again as room i's coverage passes each milestone (half, three quarters), told how much of it
+is covered: a large classroom covered desk by desk for a printer was, halfway through, a
+poorer bet than the unseen office next door.
 Room-query mode: when room i is covered without the target, the reasoner picks among the
 uncovered rooms. The contexts are built from the scene graph only.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +33,10 @@ class RoomPolicyConfig:
 
     early_stop: bool = True
     max_early_stop: int = 1
+    # The current room is weighed against the rest again as its coverage passes each of
+    # these shares, whatever it shows: a room covered halfway without the target is a
+    # poorer bet than it looked on entry.
+    coverage_milestones: tuple[float, ...] = (0.5, 0.75)
 
 
 class RoomPolicy:
@@ -44,9 +52,33 @@ class RoomPolicy:
         self._asked: dict[str, list[frozenset[str]]] = {}
         # Per current room, what it showed each time it was weighed against an unseen room.
         self._asked_unseen: dict[str, list[frozenset[str]]] = {}
+        # Per current room, the coverage milestones it was weighed at, and its covered share
+        # when it first was the current room.
+        self._milestones: dict[str, int] = {}
+        self._entry: dict[str, float] = {}
+        # A room's covered share (set by the mid level that tracks coverage).
+        self.coverage: Callable[[str], float] | None = None
 
     def _info(self, graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
-        return room_info(graph, room, robot, self.glimpses.get(room.id))
+        """The room as the reasoner is told of it; a room that has been the current one
+        with the share of it searched since (the current room and one left halfway alike,
+        or the robot is sent back and forth between two half-searched rooms, each reading
+        the better bet while the other is the one being searched)."""
+        searched = self.searched(room.id) if room.id in self._entry or \
+            room.id == self.current else None
+        return room_info(graph, room, robot, self.glimpses.get(room.id), searched)
+
+    def searched(self, rid: str) -> float | None:
+        """The share of the room covered since it first became the current room, of what
+        was left then. What a glance from the doorway or the start covered does not count:
+        a small object is missed from across a room (an office seen 89% covered from the
+        start, its trash can found only once the robot moved), and counting the glance
+        made the robot leave it."""
+        if self.coverage is None:
+            return None
+        f = self.coverage(rid)
+        f0 = self._entry.setdefault(rid, f)
+        return 0.0 if f0 >= 1.0 else float(np.clip((f - f0) / (1.0 - f0), 0.0, 1.0))
 
     def on_news(self, graph: SceneGraph, new_rooms: list[str], robot: np.ndarray) -> bool:
         """Early stop, when there is something to judge a room by; returns True when the
@@ -79,27 +111,50 @@ class RoomPolicy:
 
     def _against_the_unseen(self, graph: SceneGraph, robot: np.ndarray) -> bool:
         """Early stop against the nearest room nothing has been seen in yet, asked when
-        what the current room shows changes (``max_early_stop`` times a room). Only rooms
-        with something seen in them were put to the reasoner before, so a room that read as
-        a poor place for the goal on entry was still covered in full whenever the rest of
-        the building was unseen."""
+        what the current room shows changes (``max_early_stop`` times a room), and when its
+        coverage passes a milestone (against the nearest uncovered room when every room
+        shows something). Only rooms with something seen in them were put to the reasoner
+        before, so a room that read as a poor place for the goal on entry was still covered
+        in full whenever the rest of the building was unseen."""
         cur = graph.rooms[self.current]
         cats = self._seen(graph, self.current)
         asked = self._asked_unseen.get(self.current, [])
-        if not cats or len(asked) >= self.config.max_early_stop or (asked and asked[-1] == cats):
+        news = bool(cats) and len(asked) < self.config.max_early_stop and \
+            not (asked and asked[-1] == cats)
+        stage = self._stage(self.current)
+        staged = stage > self._milestones.get(self.current, 0) and not any(
+            o.category == self.goal.category for o in graph.objects_in(self.current))
+        if not news and not staged:
             return False
-        unseen = [r for r in graph.rooms.values() if r.state != "covered" and
-                  r.id != self.current and not self._seen(graph, r.id)]
-        if not unseen:
+        others = [r for r in graph.rooms.values() if r.state != "covered" and
+                  r.id != self.current]
+        unseen = [r for r in others if not self._seen(graph, r.id)]
+        # Against a room mostly covered already the question is about nothing.
+        fresh = [r for r in others if self.coverage is None or
+                 self.coverage(r.id) < self.config.coverage_milestones[0]]
+        if news and unseen:
+            pool = unseen
+        elif staged:
+            pool = [r for r in unseen if r in fresh] or fresh
+        else:
+            pool = []
+        if not pool:
             return False
-        self._asked_unseen[self.current] = asked + [cats]
-        room = min(unseen, key=lambda r: (float(np.linalg.norm(np.asarray(r.centroid) - robot)),
-                                          r.id))
+        if news:
+            self._asked_unseen[self.current] = asked + [cats]
+        self._milestones[self.current] = max(stage, self._milestones.get(self.current, 0))
+        room = min(pool, key=lambda r: (float(np.linalg.norm(np.asarray(r.centroid) - robot)),
+                                        r.id))
         verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
                                            self._info(graph, room, robot), self.goal)
         if verdict.switch:
             self.current = room.id
         return verdict.switch
+
+    def _stage(self, rid: str) -> int:
+        """How many coverage milestones the room has passed (by ``searched``)."""
+        f = self.searched(rid)
+        return 0 if f is None else sum(f >= m for m in self.config.coverage_milestones)
 
     def _seen(self, graph: SceneGraph, rid: str) -> frozenset[str]:
         """What a room shows: the categories of its objects and its glimpses."""

@@ -51,6 +51,14 @@ def _ensemble(encoder: TextEncoder, templates: tuple[str, ...], words: list[str]
     return emb / np.linalg.norm(emb, axis=1, keepdims=True)
 
 
+def uncovered_odds(covered: float) -> float:
+    """How much of a room's promise is left once ``covered`` of it has been searched without
+    the target: the chance that it holds the target, relative to before, for a room that
+    held it at even odds (``(1 - f) / (1 - f / 2)``: 0.67 at half covered, 0.4 at 75%)."""
+    f = float(np.clip(covered, 0.0, 1.0))
+    return (1.0 - f) / (1.0 - 0.5 * f)
+
+
 class PriorReasoner:
     name = "prior"
 
@@ -135,8 +143,12 @@ class PriorReasoner:
             [self.glimpse_weight(o.confidence) for o in room.glimpses
              if o.category == goal.category], default=0.0)
         if not room.objects and room.type_confidence <= 0:
-            return self.unknown_relevance(goal) + seen
-        return self._context_relevance(room, goal) + seen
+            context = self.unknown_relevance(goal)
+        else:
+            context = self._context_relevance(room, goal)
+        if room.coverage and context > 0:
+            context *= uncovered_odds(room.coverage)
+        return context + seen
 
     def unknown_relevance(self, goal: Goal) -> float:
         """The relevance expected of a room unseen: the mean over the room types of a room

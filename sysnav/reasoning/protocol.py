@@ -53,6 +53,8 @@ class RoomInfo:
     polygon: np.ndarray | None = None
     image: np.ndarray | None = None
     glimpses: list[ObjectInfo] = field(default_factory=list)
+    # The share of the room's mapped floor seen from close enough (None: not tracked).
+    coverage: float | None = None
 
     def summary(self) -> dict[str, Any]:
         cats: dict[str, int] = {}
@@ -66,6 +68,8 @@ class RoomInfo:
             for o in self.glimpses:
                 best[o.category] = max(best.get(o.category, 0.0), round(o.confidence, 2))
             out["glimpsed"] = best
+        if self.coverage is not None:
+            out["covered_fraction"] = round(self.coverage, 2)
         return out
 
 

@@ -291,7 +291,8 @@ class VLMReasoner:
             "early_stop", early_stop_question(current, new, goal),
             f"The robot is exploring room {current.id} and has just found room {new.id}. "
             f"Should it stop exploring the current room and switch to the new one to find the "
-            f"goal sooner?",
+            f"goal sooner? A room's covered_fraction is the share of it searched so far "
+            f"without finding the goal.",
             {"goal": goal.text, "current_room": current.summary(), "new_room": new.summary()},
             {"switch": (bool, None), "reason": (str, None)},
             [im for im in (current.image, new.image) if im is not None],
