@@ -4,9 +4,9 @@ Early-stop mode: while room i is explored and something is seen in another uncov
 the reasoner says stay or switch (each room is put to it at most ``max_early_stop`` times);
 what room i shows is also weighed against the nearest uncovered room nothing is seen in yet,
 so that a room that reads as a poor place for the goal is left for the unseen building, and
-again as room i's coverage passes each milestone (half, three quarters), told how much of it
-is covered: a large classroom covered desk by desk for a printer was, halfway through, a
-poorer bet than the unseen office next door.
+again as the share of room i searched since it became current passes each milestone (half,
+three quarters), the reasoner told that share: a large classroom covered desk by desk for a
+printer was, halfway through, a poorer bet than the unseen office next door.
 Room-query mode: when room i is covered without the target, the reasoner picks among the
 uncovered rooms. The contexts are built from the scene graph only.
 """
@@ -33,9 +33,9 @@ class RoomPolicyConfig:
 
     early_stop: bool = True
     max_early_stop: int = 1
-    # The current room is weighed against the rest again as its coverage passes each of
-    # these shares, whatever it shows: a room covered halfway without the target is a
-    # poorer bet than it looked on entry.
+    # The current room is weighed against the rest again as the share of it searched since
+    # it became current (``RoomPolicy.searched``) passes each of these, whatever it shows: a
+    # room searched halfway without the target is a poorer bet than it looked on entry.
     coverage_milestones: tuple[float, ...] = (0.5, 0.75)
 
 
@@ -111,11 +111,12 @@ class RoomPolicy:
 
     def _against_the_unseen(self, graph: SceneGraph, robot: np.ndarray) -> bool:
         """Early stop against the nearest room nothing has been seen in yet, asked when
-        what the current room shows changes (``max_early_stop`` times a room), and when its
-        coverage passes a milestone (against the nearest uncovered room when every room
-        shows something). Only rooms with something seen in them were put to the reasoner
-        before, so a room that read as a poor place for the goal on entry was still covered
-        in full whenever the rest of the building was unseen."""
+        what the current room shows changes (``max_early_stop`` times a room), and when the
+        share of it searched passes a milestone while it holds no candidate (against the
+        nearest room not half covered when every room shows something). Only rooms with
+        something seen in them were put to the reasoner before, so a room that read as a
+        poor place for the goal on entry was still covered in full whenever the rest of the
+        building was unseen."""
         cur = graph.rooms[self.current]
         cats = self._seen(graph, self.current)
         asked = self._asked_unseen.get(self.current, [])
