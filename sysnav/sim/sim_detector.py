@@ -73,7 +73,7 @@ class SimDetector:
         self._size = np.array([max(objs[t].size) if t in objs else 0.0 for t in mesh.tags])
         self._surface = np.array([t.startswith("wall") or t in objs for t in mesh.tags])
         self._tags = list(mesh.tags)
-        self._index = {t: i for i, t in enumerate(mesh.tags)}
+        self._index = mesh.tag_index()
         self._n = n
         # Whether any pixel of each instance has been in a view handed to the detector,
         # whatever was prompted (read by the harness for when a target was first in view).
