@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from sysnav.agents.protocol import Agent
-from sysnav.sim.scoring import MATCH_DISTANCE, footprint_distance
+from sysnav.sim.scoring import on_a_target
 from sysnav.sim.world import World
 
 CONFIRM_PERIOD = 1.0
@@ -51,14 +51,10 @@ class TargetTimeline:
                 t - self._checked >= CONFIRM_PERIOD:
             self._checked = t
             graph = agent.artifacts().scene_graph
-            if graph is not None and any(self._on_target(o.center) for o in
+            if graph is not None and any(on_a_target(self.targets, o.center) for o in
                                          graph.objects.values()
                                          if o.category == self.category):
                 self.confirmed_s = t
-
-    def _on_target(self, center: tuple[float, ...]) -> bool:
-        xy = np.array([center[:2]])
-        return any(float(footprint_distance(t, xy)[0]) <= MATCH_DISTANCE for t in self.targets)
 
     def as_dict(self, start: tuple[float, float]) -> dict[str, Any]:
         """The result line's ``target`` field; the room is that of the target first

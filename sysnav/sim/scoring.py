@@ -95,6 +95,13 @@ FAILURE_KINDS = ("no_target", "never_seen", "seen_not_confirmed", "rejected", "n
 MATCH_DISTANCE = 0.5
 
 
+def on_a_target(targets: list[WorldObject], center: tuple[float, ...]) -> bool:
+    """Whether a believed object's centre lies within ``MATCH_DISTANCE`` of a target's
+    footprint: the node stands for that target."""
+    xy = np.array([center[:2]], dtype=float)
+    return any(float(footprint_distance(t, xy)[0]) <= MATCH_DISTANCE for t in targets)
+
+
 @dataclass(frozen=True)
 class BeliefObject:
     """An object as the agent's scene graph held it at the end (plain values, so that the
@@ -121,9 +128,7 @@ def failure_kind(world_objects: dict[str, WorldObject], target_ids: list[str], c
     if not any(category in reported.get(t.id, ()) for t in targets):
         return "never_seen"
     nodes = [b for b in believed if b.category == category]
-    matched = [b for b in nodes if any(
-        float(footprint_distance(t, np.array([b.center[:2]]))[0]) <= MATCH_DISTANCE
-        for t in targets)]
+    matched = [b for b in nodes if on_a_target(targets, b.center)]
     if not matched:
         return "seen_not_confirmed"
     if all(b.rejected for b in matched):
