@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Protocol
 
 import numpy as np
 
@@ -27,6 +28,42 @@ class Pose:
         return np.array([self.x, self.y], dtype=float)
 
 
+class FullImage(Protocol):
+    """The camera's own image behind a panorama's working one: the same equirectangular
+    angles at the camera's resolution, read a block at a time. The map and the fusion take
+    the working image (a robot downsamples its camera's to keep them fast); a detector looks
+    for small objects here, where a cup has the pixels the camera gave it."""
+
+    @property
+    def width(self) -> int: ...
+
+    @property
+    def height(self) -> int: ...
+
+    def crop(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """RGB at the pixels ``rows`` x ``cols`` (index arrays) and, from the simulator
+        only, the instance channel there (``None`` on a robot)."""
+        ...
+
+
+@dataclass
+class HeldImage:
+    """A full image held whole, as a robot's driver receives it."""
+
+    rgb: np.ndarray
+
+    @property
+    def width(self) -> int:
+        return int(self.rgb.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.rgb.shape[0])
+
+    def crop(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        return self.rgb[np.ix_(rows, cols)], None
+
+
 @dataclass
 class Panorama:
     """An equirectangular 360 degree image (W = 2H), see DESIGN.md section 2 for the pixel angles.
@@ -35,7 +72,8 @@ class Panorama:
     it travels here for that consumer alone and is ``None`` on a real robot. ``fov`` is the
     horizontal span, centred on the heading, that holds pixels: less than a full turn for a
     pinhole frame resampled onto the panorama grid (``sysnav.perception.pinhole``), where the
-    rest is empty.
+    rest is empty. ``full`` is the camera's own image where it is larger than this working
+    one (``FullImage``).
     """
 
     rgb: np.ndarray
@@ -44,6 +82,7 @@ class Panorama:
     instance: np.ndarray | None = None
     image_id: str = ""
     fov: float = 2 * math.pi
+    full: FullImage | None = None
 
     @property
     def partial(self) -> bool:

@@ -40,8 +40,9 @@ class OneOff:
         self.patch = np.column_stack([np.full(yy.size, x), yy.ravel(), zz.ravel()])
         self.calls = 0
 
-    def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
-        dets = self.inner.detect(rgb, prompts, image_id, instance, depth)
+    def detect(self, rgb, prompts, image_id="", instance=None, depth=None,
+               full=None) -> list[Detection]:
+        dets = self.inner.detect(rgb, prompts, image_id, instance, depth, full)
         self.calls += 1
         if self.calls == 1:
             h, w = rgb.shape[:2]

@@ -204,6 +204,70 @@ def test_sim_detector_confusions_false_positives_and_confidences():
     assert np.percentile(conf_true, 10) >= 0.35 and np.percentile(conf_false, 90) <= 0.55
 
 
+def _cup_view(distance: float):
+    from sysnav.sim.sensors import camera
+
+    cup = WorldObject("obj_0", "cup", (1.0 + distance, 3.0, 0.75), (0.09, 0.09, 0.11), 0.0,
+                      "white", {}, "room_0")
+    table = WorldObject("obj_1", "table", (1.0 + distance, 3.0, 0.35), (0.6, 0.6, 0.7), 0.0,
+                        "brown", {}, "room_0")
+    world = box_room(9.0, 6.0, objects=[cup, table])
+    scene = WorldScene(world)
+    sim = Simulator(scene, "wheeled", SimConfig(panorama=camera("theta-z1")))
+    pano = sim.reset(Pose(1.0, 3.0, 0.0, 0.0)).panorama
+    return world, scene, pano, scene.mesh.tag_index()["obj_0"]
+
+
+def test_a_small_objects_pixels_are_counted_in_a_crop_of_the_cameras_full_image():
+    """A cup 6 m away is a few pixels of the 1024x512 working image: its count in the Theta
+    Z1's 3840x1920 comes from a crop of the full image around it and equals a whole
+    render's."""
+    world, scene, pano, tag = _cup_view(6.0)
+    assert pano.full is not None and (pano.full.width, pano.full.height) == (3840, 1920)
+    working = int((pano.instance == tag).sum())
+    _, whole = pano.full.crop(np.arange(1920), np.arange(3840))
+    det = SimDetector(world, scene.mesh, "realistic", seed=2)
+    counted = det.full_pixels(np.array([tag]), np.array([float(working)]), pano.instance,
+                              pano.full)
+    assert 0 < working * (3840 / 1024) ** 2 < 3 * det.noise.min_pixels
+    assert counted[0] == int((whole == tag).sum()) > working
+
+
+def test_a_cup_is_found_as_often_as_its_pixels_in_the_full_image_allow():
+    """A cup 3 m away is about 20 pixels of the working image, half what the pixel rule
+    asks; the full image gives it fourteen times as many. The detection rate follows the
+    pixel rule on each count."""
+    world, scene, pano, tag = _cup_view(3.0)
+    working = int((pano.instance == tag).sum())
+    det = SimDetector(world, scene.mesh, "realistic", seed=2)
+    counted = det.full_pixels(np.array([tag]), np.array([float(working)]), pano.instance,
+                              pano.full)
+    assert 10 <= working < det.noise.min_pixels <= counted[0]
+    dist = float(pano.depth[pano.instance == tag].mean())
+    rates = {}
+    for name, full in (("sim-1k", None), ("theta-z1", pano.full)):
+        hits = 0
+        for _ in range(400):
+            dets = det.detect(pano.rgb, ["cup"], "p", pano.instance, pano.depth, full=full)
+            hits += any(d.category == "cup" and d.mask[pano.instance == tag].any()
+                        for d in dets)
+        rates[name] = hits / 400
+    expect = det.p_detect(np.array([dist] * 2), np.array([0.11] * 2),
+                          np.array([working, counted[0]]))
+    assert rates["sim-1k"] == pytest.approx(expect[0], abs=0.07)
+    assert rates["theta-z1"] == pytest.approx(expect[1], abs=0.07)
+    assert rates["theta-z1"] > 1.5 * rates["sim-1k"]
+
+
+def test_the_working_camera_has_no_full_image_behind_it():
+    from sysnav.sim.sensors import camera
+
+    sim = Simulator(box_room(4.0, 4.0), "wheeled", SimConfig(panorama=camera("sim-1k")))
+    assert sim.reset(Pose(2.0, 2.0, 0.0, 0.0)).panorama.full is None
+    with pytest.raises(ValueError, match="unknown camera"):
+        camera("gopro")
+
+
 def test_a_picture_above_the_lidar_beams_gets_its_points_from_the_map():
     """A picture 1.4-1.9 m up a wall 2.4 m away: the inverted LiDAR's top beam meets that
     wall near 1.05 m, so the mask holds no LiDAR points; marching its pixels over the

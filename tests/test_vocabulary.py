@@ -148,7 +148,8 @@ class Recording:
         self.answer = answer
         self.prompts: list[str] = []
 
-    def detect(self, rgb, prompts, image_id="", instance=None, depth=None) -> list[Detection]:
+    def detect(self, rgb, prompts, image_id="", instance=None, depth=None,
+               full=None) -> list[Detection]:
         self.prompts = list(prompts)
         mask = np.zeros(rgb.shape[:2], dtype=bool)
         mask[200:260, 500:540] = True

@@ -34,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     from sysnav.cli.reasoner_args import add_reasoner_options
     from sysnav.eval.assemble import DETECTOR_PRESETS
     from sysnav.eval.suites import SUITES
+    from sysnav.sim.sensors import CAMERAS
 
     p = sub.add_parser("eval", help="evaluate an agent over an episodes file or a suite")
     src = p.add_mutually_exclusive_group(required=True)
@@ -45,6 +46,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--agent", default=None, choices=list(AGENTS), help="default: sysnav")
     p.add_argument("--detector", default=None, choices=list(DETECTOR_PRESETS),
                    help="default: realistic")
+    p.add_argument("--camera", default=None, choices=list(CAMERAS),
+                   help="the 360 degree camera (default: theta-z1, the paper's, streaming "
+                        "3840x1920; sim-1k is a 1024x512 camera)")
     p.add_argument("--embodiment", default=None, choices=list(EMBODIMENTS),
                    help="default: the suite's, else wheeled; habitat is the Habitat profile "
                         "(discrete actions, pinhole RGB-D alone)")
@@ -186,6 +190,7 @@ def _settings(args: argparse.Namespace, base, body: str, vocabulary: str):
         config = config.with_overrides(["room_policy.early_stop=false"])
     return replace(base, agent=pick(args.agent, base.agent),
                    detector=pick(args.detector, base.detector),
+                   camera=pick(args.camera, base.camera),
                    embodiment=pick(args.embodiment, body),
                    room_vocabulary=pick(args.room_vocabulary, vocabulary),
                    seed=pick(args.seed, base.seed),

@@ -34,11 +34,14 @@ def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
     from sysnav.embodiments import EMBODIMENTS
     from sysnav.cli.reasoner_args import add_reasoner_options
     from sysnav.eval.assemble import DETECTOR_PRESETS
+    from sysnav.sim.sensors import CAMERAS
     p.add_argument("--agent", default="sysnav", choices=list(AGENTS),
                    help="the mid level: SysNav's rooms or a frontier baseline")
     p.add_argument("--embodiment", default="wheeled", choices=list(EMBODIMENTS),
                    help="habitat: the Habitat profile (discrete actions, pinhole RGB-D alone)")
     p.add_argument("--detector", default="realistic", choices=list(DETECTOR_PRESETS))
+    p.add_argument("--camera", default="theta-z1", choices=list(CAMERAS),
+                   help="the 360 degree camera (sim-1k: 1024x512)")
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a config value, e.g. exploration.d_cover=4.5 (repeatable)")
@@ -77,7 +80,8 @@ def settings_from(args: argparse.Namespace):
 
     config = SysNavConfig().with_overrides(
         (["room_policy.early_stop=false"] if args.no_early_stop else []) + list(args.set))
-    return EvalSettings(args.agent, detector=args.detector, embodiment=args.embodiment,
+    return EvalSettings(args.agent, detector=args.detector, camera=args.camera,
+                        embodiment=args.embodiment,
                         room_vocabulary=args.room_vocabulary, seed=args.seed, config=config,
                         **reasoner_settings(args, EvalSettings()))
 

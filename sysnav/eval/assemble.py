@@ -19,7 +19,8 @@ from sysnav.errors import SysNavInputError
 from sysnav.perception.detector import Detector
 from sysnav.eval.episodes import Episode
 from sysnav.reasoning.protocol import Reasoner
-from sysnav.sim.simulator import WorldScene
+from sysnav.sim.sensors import CAMERAS
+from sysnav.sim.simulator import SimConfig, WorldScene
 from sysnav.types import Goal
 
 REASONERS = ("prior", "vlm", "oracle", "replay:PATH")
@@ -55,6 +56,7 @@ class EvalSettings:
     agent: str = "sysnav"
     reasoner: str = "prior"
     detector: str = "realistic"
+    camera: str = "theta-z1"
     embodiment: str = "wheeled"
     room_vocabulary: str = "any"
     seed: int = 0
@@ -89,7 +91,8 @@ class EvalSettings:
                  "vlm_max_cost": (int, float, type(None)),
                  "vlm_eval_max_cost": (int, float, type(None)), "vlm_price_in": (int, float),
                  "vlm_price_out": (int, float)}
-        kw = {}
+        # A run from before cameras were named saw the working image alone.
+        kw: dict[str, Any] = {"camera": "sim-1k"}
         for key, value in data.items():
             if key == "config":
                 continue
@@ -158,6 +161,7 @@ class Assembled:
     agent: Agent
     reasoner: Reasoner
     detector: Detector | None = None
+    sim_config: SimConfig | None = None
 
 
 def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: int
@@ -172,9 +176,14 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     if settings.detector not in DETECTOR_PRESETS:
         raise SysNavInputError(f"unknown detector preset {settings.detector!r}; choose from "
                                f"{', '.join(DETECTOR_PRESETS)}")
+    if settings.camera not in CAMERAS:
+        raise SysNavInputError(f"unknown camera {settings.camera!r}; choose from "
+                               f"{', '.join(CAMERAS)}")
     body = get_embodiment(settings.embodiment)
+    sim_config = (SimConfig.habitat() if body.discrete
+                  else SimConfig(panorama=CAMERAS[settings.camera]))
     goal = GoalParser(shared_encoder()).parse(episode.goal)
     reasoner = make_reasoner(settings, scene.world, episode.target_ids, episode.id)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
-    return Assembled(scene, body, goal, agent, reasoner, detector)
+    return Assembled(scene, body, goal, agent, reasoner, detector, sim_config)

@@ -54,7 +54,7 @@ def _warm_up(parts, start) -> None:
     worktree) before anything is timed: the figures are steady-state costs for every tree."""
     from sysnav.sim.simulator import Simulator
 
-    sim = Simulator(parts.scene, parts.body, seed=0)
+    sim = Simulator(parts.scene, parts.body, parts.sim_config, seed=0)
     obs = sim.reset(start)
     parts.agent.reset(parts.goal)
     while sim.t < WARM_UP_S:
@@ -85,7 +85,7 @@ def _scenario(kind: str, seconds: float = SIM_SECONDS) -> dict[str, list[float]]
     start = Pose(ep.start[0], ep.start[1], 0.0, ep.start[2])
     _warm_up(assemble(scene, ep, settings, 0), start)
     parts = assemble(scene, ep, settings, 0)
-    sim = Simulator(parts.scene, parts.body, seed=0)
+    sim = Simulator(parts.scene, parts.body, parts.sim_config, seed=0)
     agent = parts.agent
     obs = sim.reset(start)
     agent.reset(parts.goal)

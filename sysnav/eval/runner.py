@@ -128,7 +128,7 @@ def run_episode(parts: Assembled, episode: Episode, sim_config: SimConfig | None
                 "episode": episode.id, "goal": episode.goal, "agent": agent.name,
                 "reasoner": parts.reasoner.name, "world": episode.world})
             log.sink = writer
-        sim = Simulator(parts.scene, parts.body, sim_config, seed)
+        sim = Simulator(parts.scene, parts.body, sim_config or parts.sim_config, seed)
         scorer = EpisodeScorer(parts.scene, parts.body, episode.target_ids)
         timeline = TargetTimeline(parts.scene.world, parts.detector, episode.target_ids,
                                   parts.goal.category)

@@ -8,7 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
-from sysnav.types import Detection
+from sysnav.types import Detection, FullImage
 from sysnav.vocabulary import OBJECTS
 
 
@@ -18,8 +18,10 @@ def prompt_list(goal_categories: list[str], vocabulary: tuple[str, ...] = OBJECT
 
 
 class Detector(Protocol):
-    """``detect`` takes an H x W x 3 image; ``instance`` is only for the simulated detector."""
+    """``detect`` takes an H x W x 3 image and returns masks in it; ``full`` is the camera's
+    own larger image behind it, where a detector may look (in tiles or crops) for what is
+    too small in the working one; ``instance`` is only for the simulated detector."""
 
     def detect(self, rgb: np.ndarray, prompts: list[str], image_id: str = "",
-               instance: np.ndarray | None = None, depth: np.ndarray | None = None
-               ) -> list[Detection]: ...
+               instance: np.ndarray | None = None, depth: np.ndarray | None = None,
+               full: FullImage | None = None) -> list[Detection]: ...

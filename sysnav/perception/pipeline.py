@@ -111,7 +111,7 @@ class Perception:
         self.map.update_heights(panorama_points(pano.depth, pano.pose), obs.pose.z)
         t1 = time.perf_counter()
         dets = self.detector.detect(pano.rgb, self.prompts, pano.image_id, pano.instance,
-                                    pano.depth)
+                                    pano.depth, full=pano.full)
         for d in dets:
             d.category = self.aliases.get(d.category, d.category)
         t2 = time.perf_counter()

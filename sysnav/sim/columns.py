@@ -214,14 +214,20 @@ class ColumnRenderer:
         lo, hi = self._centre[:, 2] - self._half[:, 2], self._centre[:, 2] + self._half[:, 2]
         self._full = (lo <= 0.0) & (hi >= mesh.wall_height)
 
-    def render(self, position: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    def render(self, position: np.ndarray, yaw: float, rows: np.ndarray | None = None,
+               cols: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Range along each pixel's ray (H x W, 0 where nothing is hit) and the triangle hit
-        (-1 for none)."""
-        h, w = len(self.row_slope), len(self.azimuth)
+        (-1 for none); with ``rows`` and ``cols`` (indices), only those pixels' block: a
+        crop costs its own pixels, not the image's."""
+        azimuth, col_scale, row_slope = self.azimuth, self.col_scale, self.row_slope
+        if cols is not None:
+            azimuth, col_scale = azimuth[cols], col_scale[cols]
+        if rows is not None:
+            row_slope = row_slope[rows]
+        h, w = len(row_slope), len(azimuth)
         dist = np.empty((h, w), dtype=np.float64)
         tri = np.empty((h, w), dtype=np.int64)
-        _render(np.asarray(position, dtype=np.float64), self.azimuth + yaw, self.row_slope,
-                self.col_scale, self._centre, self._half, self._cos, self._sin, self._full,
-                dist, tri)
+        _render(np.asarray(position, dtype=np.float64), azimuth + yaw,
+                np.ascontiguousarray(row_slope), np.ascontiguousarray(col_scale), self._centre,
+                self._half, self._cos, self._sin, self._full, dist, tri)
         return dist, tri
-

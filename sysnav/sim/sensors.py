@@ -31,13 +31,45 @@ class LidarSpec:
 
 @dataclass(frozen=True)
 class PanoramaSpec:
+    """The working image (``width`` x ``height``), which the map and the fusion take, and the
+    camera's own resolution (``full_width``, 0 for the same), at which the detector looks
+    through crops (``sysnav.types.FullImage``): rendering only what the detector reads keeps
+    a 4K camera as cheap to simulate as the working image."""
+
     width: int = 1024
     height: int = 512
+    full_width: int = 0
 
     def __post_init__(self) -> None:
         if self.width != 2 * self.height:
             raise ValueError(f"an equirectangular panorama needs width = 2 x height, got "
                              f"{self.width}x{self.height}")
+        if self.full_width and (self.full_width % 2 or self.full_width < self.width):
+            raise ValueError(f"a camera's full width must be even and at least the working "
+                             f"width {self.width}, got {self.full_width}")
+
+    @property
+    def full(self) -> "PanoramaSpec | None":
+        """The camera's own image, where it is larger than the working one."""
+        if self.full_width <= self.width:
+            return None
+        return PanoramaSpec(self.full_width, self.full_width // 2)
+
+
+# 360 degree cameras by name. The paper's robots carry a Ricoh Theta Z1, which streams
+# 3840x1920 (its live view, what a robot uses) and takes 6720x3360 stills.
+CAMERAS: dict[str, PanoramaSpec] = {
+    "theta-z1": PanoramaSpec(1024, 512, 3840),
+    "theta-z1-still": PanoramaSpec(1024, 512, 6720),
+    "sim-1k": PanoramaSpec(1024, 512),
+}
+DEFAULT_CAMERA = "theta-z1"
+
+
+def camera(name: str) -> PanoramaSpec:
+    if name not in CAMERAS:
+        raise ValueError(f"unknown camera {name!r}; choose one of {', '.join(CAMERAS)}")
+    return CAMERAS[name]
 
 
 @dataclass(frozen=True)
@@ -134,18 +166,54 @@ def shade(mesh: WorldMesh, triangle: np.ndarray) -> np.ndarray:
 
 
 class PanoramaCamera:
-    """An equirectangular camera: RGB, range depth (0 = no hit) and the instance channel."""
+    """An equirectangular camera: RGB, range depth (0 = no hit) and the instance channel at
+    the working resolution, and the camera's full image behind it, rendered crop by crop."""
 
     def __init__(self, mesh: WorldMesh, spec: PanoramaSpec = PanoramaSpec()) -> None:
         self.mesh = mesh
         self.spec = spec
         phi, theta = panorama_angles(spec)
         self._renderer = ColumnRenderer(mesh, phi, np.tan(theta), np.ones(spec.width))
+        self._full: ColumnRenderer | None = None
+        if spec.full is not None:
+            phi, theta = panorama_angles(spec.full)
+            self._full = ColumnRenderer(mesh, phi, np.tan(theta), np.ones(spec.full.width))
 
     def capture(self, position: np.ndarray, yaw: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         dist, tri = self._renderer.render(position, yaw)
         return shade(self.mesh, tri), dist.astype(np.float32), self.mesh.triangle_tag[tri]
+
+    def full_image(self, position: np.ndarray, yaw: float) -> "RenderedImage | None":
+        """The full image seen from this pose, rendered only where it is read."""
+        if self._full is None or self.spec.full is None:
+            return None
+        return RenderedImage(self.mesh, self._full, self.spec.full,
+                             np.asarray(position, dtype=float).copy(), yaw)
+
+
+@dataclass
+class RenderedImage:
+    """``sysnav.types.FullImage`` in the simulator: each crop is rendered when asked for."""
+
+    mesh: WorldMesh
+    renderer: ColumnRenderer
+    spec: PanoramaSpec
+    position: np.ndarray
+    yaw: float
+
+    @property
+    def width(self) -> int:
+        return self.spec.width
+
+    @property
+    def height(self) -> int:
+        return self.spec.height
+
+    def crop(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        _, tri = self.renderer.render(self.position, self.yaw, np.asarray(rows),
+                                      np.asarray(cols))
+        return shade(self.mesh, tri), self.mesh.triangle_tag[tri]
 
 
 class PinholeCamera:

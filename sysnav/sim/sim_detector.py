@@ -31,7 +31,7 @@ from scipy import ndimage
 
 from sysnav.sim.mesh import WorldMesh
 from sysnav.sim.world import World
-from sysnav.types import Detection
+from sysnav.types import Detection, FullImage
 from sysnav.vocabulary import CONFUSABLE, category
 
 
@@ -119,9 +119,47 @@ class SimDetector:
             out = ndimage.binary_erosion(out)
         return out if out.any() else mask
 
+    def full_pixels(self, tags: np.ndarray, counts: np.ndarray, instance: np.ndarray,
+                    full: FullImage) -> np.ndarray:
+        """Each instance's pixel count in the camera's full image, which the pixel rule
+        reads: the working count scaled by the area ratio where that is well past
+        ``min_pixels`` (the rule no longer cares), else counted in a full-resolution crop
+        of the instance's box, grown by a working pixel all round. An instance with no
+        working pixel spans less than the scale squared in the full image, far below any
+        ``min_pixels``, and stays unseen."""
+        h, w = instance.shape
+        scale = full.width / w
+        out = counts * scale * scale
+        small = np.flatnonzero(out < 3 * self.noise.min_pixels)
+        if not len(small):
+            return out
+        boxes = ndimage.find_objects(instance + 1, max_label=self._n)
+        for i in small:
+            tag = int(tags[i])
+            rows, cols = boxes[tag]
+            r = np.arange(max(rows.start - 1, 0), min(rows.stop + 1, h))
+            if cols.stop - cols.start > w // 2:
+                # Across the seam: the columns it covers, not the box around the turn.
+                cols_at = np.flatnonzero((instance[rows] == tag).any(axis=0))
+                c = np.unique(np.concatenate([cols_at - 1, cols_at, cols_at + 1]) % w)
+            else:
+                c = np.arange(cols.start - 1, cols.stop + 1) % w
+            fr = np.unique(np.floor(np.concatenate(
+                [r * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
+            fc = np.unique(np.floor(np.concatenate(
+                [c * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
+            fr = fr[(fr >= 0) & (fr < full.height)]
+            fc = fc[(fc >= 0) & (fc < full.width)]
+            _, inst = full.crop(fr, fc)
+            out[i] = float(np.count_nonzero(inst == tag)) if inst is not None else out[i]
+        return out
+
     def detect(self, rgb: np.ndarray, prompts: list[str], image_id: str = "",
-               instance: np.ndarray | None = None, depth: np.ndarray | None = None
-               ) -> list[Detection]:
+               instance: np.ndarray | None = None, depth: np.ndarray | None = None,
+               full: FullImage | None = None) -> list[Detection]:
+        """Detections in the working image; with ``full``, the camera's own image, the
+        pixel rule counts an object's pixels there (masks stay in the working image, which
+        the fusion projects)."""
         if instance is None or depth is None:
             raise ValueError("the simulated detector needs the instance channel and depth")
         nz = self.noise
@@ -137,7 +175,10 @@ class SimDetector:
         keep = np.array([c in wanted and c != "" for c in cats], dtype=bool)
         tags = tags[keep]
         dist = dsum[tags] / counts[tags]
-        p = self.p_detect(dist, self._size[tags], counts[tags])
+        pixels = counts[tags]
+        if full is not None and len(tags):
+            pixels = self.full_pixels(tags, pixels.astype(float), instance, full)
+        p = self.p_detect(dist, self._size[tags], pixels)
         hit = self.rng.random(len(tags)) < p
         dets: list[Detection] = []
         # Each instance's pixels are looked at inside its bounding box only: one pass over

@@ -18,8 +18,8 @@ from sysnav.embodiments import Embodiment, get_embodiment
 from sysnav.sim.kinematics import CollisionMap, Kinematics, Odometry
 from sysnav.sim.mesh import WorldMesh, build_mesh
 from sysnav.sim.raycast import RayCaster
-from sysnav.sim.sensors import (Lidar, LidarSpec, PanoramaCamera, PanoramaSpec, PinholeCamera,
-                                PinholeSpec)
+from sysnav.sim.sensors import (DEFAULT_CAMERA, Lidar, LidarSpec, PanoramaCamera, PanoramaSpec,
+                                PinholeCamera, PinholeSpec, camera)
 from sysnav.sim.world import World
 from sysnav.types import Command, Observation, Panorama, Pose, RGBDImage
 
@@ -28,7 +28,7 @@ from sysnav.types import Command, Observation, Panorama, Pose, RGBDImage
 class SimConfig:
     dt: float = 0.1
     lidar: LidarSpec | None = field(default_factory=LidarSpec)
-    panorama: PanoramaSpec | None = field(default_factory=PanoramaSpec)
+    panorama: PanoramaSpec | None = field(default_factory=lambda: camera(DEFAULT_CAMERA))
     panorama_period: float = 1.0
     rgbd: PinholeSpec | None = None
     odometry_trans_noise: float = 0.0
@@ -169,7 +169,8 @@ class Simulator:
         if self.panorama_camera is not None and self.t + 1e-9 >= self._next_panorama:
             rgb, depth, inst = self.panorama_camera.capture(cam, p.yaw)
             cam_pose = Pose(est.x, est.y, p.z + self.body.camera_height, est.yaw)
-            pano = Panorama(rgb, depth, cam_pose, inst, image_id=f"pano_{self.steps}")
+            pano = Panorama(rgb, depth, cam_pose, inst, image_id=f"pano_{self.steps}",
+                            full=self.panorama_camera.full_image(cam, p.yaw))
             self._next_panorama += self.config.panorama_period
         rgbd = None
         if self.rgbd_camera is not None:
