@@ -52,3 +52,102 @@ def test_real_model_runs_on_a_panorama():
     det = UltralyticsDetector(UltralyticsConfig(os.environ["SYSNAV_YOLO_WORLD_WEIGHTS"]))
     out = det.detect(np.zeros((512, 1024, 3), dtype=np.uint8), ["chair"], "p")
     assert isinstance(out, list)
+
+
+class _Boxes:
+    def __init__(self, xyxy, cls, conf) -> None:
+        self.xyxy, self.cls, self.conf = xyxy, cls, conf
+
+    def __len__(self) -> int:
+        return len(self.xyxy)
+
+
+class _Result:
+    def __init__(self, boxes: _Boxes) -> None:
+        self.boxes = boxes
+
+
+class RedSquareModel:
+    """A stand-in for YOLO-World with a real detector's limit: it finds the red blobs of its
+    input at least ``min_side`` pixels across once the input is resized to ``imgsz``."""
+
+    def __init__(self, min_side: float = 6.0) -> None:
+        self.min_side = min_side
+        self.inputs: list[tuple[int, int]] = []
+
+    def set_classes(self, names) -> None:
+        self.names = list(names)
+
+    def predict(self, image, conf, imgsz, device, verbose):
+        from scipy import ndimage
+
+        self.inputs.append(image.shape[:2])
+        resize = imgsz / max(image.shape[:2])
+        red = (image[..., 0] > 200) & (image[..., 1] < 50)
+        labels, _ = ndimage.label(red)
+        boxes = []
+        for sl in ndimage.find_objects(labels):
+            rows, cols = sl
+            if min(rows.stop - rows.start, cols.stop - cols.start) * resize >= self.min_side:
+                boxes.append([cols.start, rows.start, cols.stop, rows.stop])
+        xyxy = np.array(boxes, dtype=float).reshape(-1, 4)
+        return [_Result(_Boxes(xyxy, np.zeros(len(xyxy)), np.full(len(xyxy), 0.7)))]
+
+
+def _panorama_with_squares(squares: list[tuple[int, int, int]]) -> np.ndarray:
+    """A 3840x1920 image with red squares (row, column, side in full pixels)."""
+    full = np.full((1920, 3840, 3), 90, dtype=np.uint8)
+    for r, c, side in squares:
+        full[r:r + side, np.arange(c, c + side) % 3840] = (255, 0, 0)
+    return full
+
+
+def _working(full: np.ndarray) -> np.ndarray:
+    return full[(np.arange(512) * 3.75).astype(int)][
+        :, (np.arange(1024) * 3.75).astype(int)]
+
+
+def test_tiles_of_the_full_image_find_what_the_working_image_is_too_small_for():
+    """A 24-pixel square in a 3840x1920 panorama is 6 pixels of the 1024x512 working image:
+    too small for the model there, found in its tile, its box back in working pixels."""
+    from sysnav.types import HeldImage
+
+    full = _panorama_with_squares([(1000, 1500, 24)])
+    working = _working(full)
+    model = RedSquareModel(min_side=12.0)
+    det = UltralyticsDetector(UltralyticsConfig("unused.pt", image_size=1280), model=model)
+    assert det.detect(working, ["cup"], "p") == []
+    out = det.detect(working, ["cup"], "p", full=HeldImage(full))
+    assert len(out) == 1 and out[0].category == "cup"
+    rows, cols = np.nonzero(out[0].mask)
+    assert abs(rows.min() - 1000 / 3.75) <= 1 and abs(rows.max() + 1 - 1024 / 3.75) <= 1
+    assert abs(cols.min() - 1500 / 3.75) <= 1 and abs(cols.max() + 1 - 1524 / 3.75) <= 1
+    # Every tile went to the model as a square of a quarter of the width, grown at its edges.
+    assert all(abs(h - w) <= 2 * 144 + 1 for h, w in model.inputs[1:])
+
+
+def test_an_object_cut_by_a_tile_edge_or_the_seam_is_one_detection():
+    from sysnav.types import HeldImage
+
+    full = _panorama_with_squares([(900, 960 - 40, 80), (300, 3840 - 30, 60)])
+    det = UltralyticsDetector(UltralyticsConfig("unused.pt"), model=RedSquareModel())
+    out = det.detect(_working(full), ["box"], "p", full=HeldImage(full))
+    assert len(out) == 2
+    areas = sorted(int(d.mask.sum()) for d in out)
+    assert areas[0] == pytest.approx((60 / 3.75) ** 2, rel=0.35)
+    assert areas[1] == pytest.approx((80 / 3.75) ** 2, rel=0.35)
+    seam = [d for d in out if d.mask[:, 0].any()]
+    assert len(seam) == 1 and seam[0].mask[:, -1].any()
+
+
+def test_tile_grid_covers_the_panorama_with_square_wrapping_tiles():
+    from sysnav.perception.ultralytics_detector import tile_grid
+
+    tiles = tile_grid(3840, 1920, 4, 0.15)
+    assert len(tiles) == 8
+    seen = np.zeros((1920, 3840), dtype=bool)
+    for rows, cols in tiles:
+        seen[np.ix_(rows, cols)] = True
+        assert len(cols) == 960 + 2 * 144
+    assert seen.all()
+    assert tiles[0][1][0] == 3840 - 144
