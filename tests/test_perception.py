@@ -345,3 +345,21 @@ def test_the_carve_kernel_samples_the_beams_as_the_whole_table_does():
         want = _carve_table(vec, origin, stop, ts, length, ground_z, 0.4)
         assert got.dtype == want.dtype and len(got) > 1000
         assert np.array_equal(got, want)
+
+
+def test_a_cameras_4k_panorama_is_worked_on_at_1024_and_kept_whole_for_the_detector():
+    from sysnav.perception.projection import working_image
+
+    rgb = np.zeros((1920, 3840, 3), dtype=np.uint8)
+    rgb[:, 1920:] = 200
+    depth = np.full((1920, 3840), 2.0, dtype=np.float32)
+    depth[:, :1920] = 5.0
+    small, d, full = working_image(rgb, depth, 1024)
+    assert small.shape == (512, 1024, 3) and d.shape == (512, 1024)
+    assert (small[:, :512] == 0).all() and (small[:, 512:] == 200).all()
+    assert set(np.unique(d)) == {2.0, 5.0} and (d[:, :512] == 5.0).all()
+    assert full is not None and (full.width, full.height) == (3840, 1920)
+    crop, inst = full.crop(np.arange(10, 20), np.array([3839, 0, 1]))
+    assert crop.shape == (10, 3, 3) and inst is None and crop[0, 0, 0] == 200
+    same, _, none = working_image(small, d, 1024)
+    assert same is small and none is None

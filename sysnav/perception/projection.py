@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from sysnav.types import Pose
+from sysnav.types import HeldImage, Pose
 
 
 def project_to_panorama(points: np.ndarray, camera: Pose, width: int, height: int
@@ -52,3 +52,23 @@ def panorama_points(depth: np.ndarray, camera: Pose, stride: int = 4, upper_only
     flat = r * np.cos(el)
     return np.stack([camera.x + flat * np.cos(az), camera.y + flat * np.sin(az),
                      camera.z + r * np.sin(el)], axis=1)
+
+
+def working_image(rgb: np.ndarray, depth: np.ndarray | None, width: int
+                  ) -> tuple[np.ndarray, np.ndarray | None, HeldImage | None]:
+    """A camera's panorama at the working width the map and the fusion take, and the image
+    itself as the full one a detector may look into (``None`` when it is no larger). RGB is
+    area-averaged, as a camera's own downscaling is; depth is sampled at each working pixel's
+    centre, since averaging ranges across an edge makes a surface nobody saw."""
+    h, w = rgb.shape[:2]
+    if w <= width:
+        return rgb, depth, None
+    from PIL import Image
+
+    small = np.asarray(Image.fromarray(np.ascontiguousarray(rgb[..., :3])).resize(
+        (width, width // 2), Image.Resampling.BOX))
+    if depth is not None:
+        rows = ((np.arange(width // 2) + 0.5) * h / (width // 2)).astype(np.int64)
+        cols = ((np.arange(width) + 0.5) * w / width).astype(np.int64)
+        depth = depth[np.ix_(rows, cols)]
+    return small, depth, HeldImage(rgb)

@@ -39,6 +39,7 @@ from sysnav.agents.protocol import Agent, Mode
 from sysnav.control.base_autonomy import point_along
 from sysnav.embodiments import Embodiment
 from sysnav.eval.metrics import latency_summary
+from sysnav.perception.projection import working_image
 from sysnav.reasoning.goal import GoalError, GoalParser
 from sysnav.ros2.convert import (BadMessage, array_from_image, markers_from_graph,
                                  point_stamped, points_from_cloud, polygon_stamped,
@@ -79,6 +80,7 @@ class NavigatorConfig:
     graph_period: float = 1.0
     needs_instance: bool = False
     best_effort: bool = False
+    working_width: int = 1024
 
 
 @dataclass
@@ -252,8 +254,14 @@ class Navigator(Node):
                 return None
         self._pano_used = t
         cam = Pose(pose.x, pose.y, pose.z + self.body.camera_height, pose.yaw)
+        full = None
+        if inst is None:
+            # A camera's own image (a Theta Z1 streams 3840x1920): the map and the fusion
+            # take it at the working width, the detector may look into the whole.
+            rgb, depth, full = working_image(rgb, depth, self.config.working_width)
+            h, w = rgb.shape[:2]
         return Panorama(rgb, depth if depth is not None else np.zeros((h, w), np.float32),
-                        cam, inst, image_id=f"pano_{t:.3f}")
+                        cam, inst, image_id=f"pano_{t:.3f}", full=full)
 
     def _on_scan(self, msg: PointCloud2) -> None:
         t = seconds(msg.header.stamp)
