@@ -24,6 +24,23 @@ OBJECTS: tuple[str, ...] = (
     "wardrobe", "washing_machine", "whiteboard", "window", "workbench",
 )
 
+# The largest side, in metres, of the small things a search must come close to see: what
+# anyone knows of a cup or a book, not what a world holds. Furniture is left out (no goal
+# of that size needs a nearer look than the default).
+TYPICAL_SIZE: dict[str, float] = {
+    "backpack": 0.45, "book": 0.24, "bottle": 0.28, "bowl": 0.18, "box": 0.4, "clock": 0.3,
+    "coffee_machine": 0.35, "computer": 0.45, "cup": 0.1, "cushion": 0.45, "fan": 0.5,
+    "kettle": 0.25, "keyboard": 0.45, "lamp": 0.5, "laptop": 0.35, "microwave": 0.5,
+    "printer": 0.45, "shoe": 0.3, "toaster": 0.3, "towel": 0.5, "trash_can": 0.4,
+    "vase": 0.3,
+}
+
+# Furniture with a top that small things are put on: where a search for a cup looks first.
+SUPPORTS: frozenset[str] = frozenset({
+    "bookshelf", "cabinet", "chest_of_drawers", "coffee_table", "counter", "desk",
+    "nightstand", "shelf", "table", "tv_stand", "workbench",
+})
+
 SYNONYMS: dict[str, str] = {
     "couch": "sofa", "settee": "sofa", "loveseat": "sofa", "fridge": "refrigerator",
     "freezer": "refrigerator", "tv": "tv_monitor", "television": "tv_monitor",

@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 
 from sysnav.grid import GridSpec
-from sysnav.planning.exploration import ExplorerConfig, InRoomExplorer, line_of_sight, tsp_order
+from scipy import ndimage
+
+from sysnav.planning.exploration import (ExplorerConfig, InRoomExplorer, goal_cover,
+                                         line_of_sight, tsp_order)
 from sysnav.scene.builder import coverage_cells
 
 RADIUS = 0.25
@@ -76,7 +79,8 @@ def test_no_viewpoint_is_offered_where_the_robot_cannot_go():
     assert (gap > ExplorerConfig().reject_radius).all()
 
 
-def _tour(rays: int, short: float, credit: bool, limit: int) -> tuple[int | None, np.ndarray]:
+def _tour(rays: int, short: float, credit: bool, limit: int, d_cover: float = 3.0,
+          visited: list[np.ndarray] | None = None) -> tuple[int | None, np.ndarray]:
     """Explore the L room from (1, 1): each step marks what a panorama of ``rays`` rays sees,
     plans, and moves to ``short`` metres before the first viewpoint (a goal tolerance);
     with ``credit`` the viewpoint's expected view is marked as well. Returns how many plans
@@ -86,9 +90,12 @@ def _tour(rays: int, short: float, credit: bool, limit: int) -> tuple[int | None
     room = free.copy()
     covered = np.zeros(grid.rows * grid.cols, dtype=bool)
     robot = np.array([1.0, 1.0])
-    explorer = InRoomExplorer(RADIUS, rng=np.random.default_rng(3))
+    explorer = InRoomExplorer(RADIUS, ExplorerConfig(d_cover=d_cover),
+                              rng=np.random.default_rng(3))
     for k in range(limit):
-        covered[coverage_cells(grid, occ, tuple(robot), 3.0, rays)] = True
+        if visited is not None:
+            visited.append(robot.copy())
+        covered[coverage_cells(grid, occ, tuple(robot), d_cover, rays)] = True
         plan = explorer.plan(grid, free, occ, room, covered.reshape(grid.shape), robot)
         if not len(plan.waypoints):
             return k, covered.reshape(grid.shape)[room]
@@ -107,6 +114,29 @@ def test_following_the_plan_covers_the_room():
     plans, seen = _tour(rays=360, short=0.0, credit=False, limit=40)
     assert plans is not None, "the explorer never finished"
     assert seen.mean() >= 0.95, seen.mean()
+
+
+def test_a_cup_is_searched_for_from_nearer_than_a_sofa():
+    """The coverage distance follows the goal: 1.5 m for a cup, 3 m for a sofa. Following
+    the cup's tours takes more stops, and every stretch of the L room's walls was within
+    1.5 m of one of them."""
+    cfg = ExplorerConfig()
+    assert goal_cover(cfg, "cup") == pytest.approx(1.5)
+    assert goal_cover(cfg, "book") == pytest.approx(3.0 * (0.24 / 0.5) ** 0.5)
+    assert goal_cover(cfg, "sofa") == goal_cover(cfg, "unheard_of_thing") == 3.0
+    assert goal_cover(ExplorerConfig(goal_sized=False), "cup") == 3.0
+    stops: dict[str, list[np.ndarray]] = {"cup": [], "sofa": []}
+    for goal, at in stops.items():
+        plans, seen = _tour(rays=360, short=0.0, credit=False, limit=80,
+                            d_cover=goal_cover(cfg, goal), visited=at)
+        assert plans is not None and seen.mean() >= 0.95
+    assert len(stops["cup"]) > len(stops["sofa"])
+    grid, free, occ = _l_room()
+    wall = occ & ndimage.binary_dilation(free)
+    r, c = np.nonzero(wall)
+    near = np.linalg.norm(grid.to_world(r, c)[:, None] - np.array(stops["cup"])[None],
+                          axis=2).min(axis=1)
+    assert near.max() <= 1.5 + 0.05
 
 
 def test_tsp_legs_respect_the_path_costs_from_the_start():
@@ -199,3 +229,30 @@ def test_line_of_sight_matches_marching_each_segment_in_world_units(aligned):
     got = line_of_sight(passable, grid, a, b, step)
     assert got.tolist() == want
     assert 0.2 < np.mean(want) < 0.9
+
+
+def test_the_tables_surface_is_toured_first_and_the_rest_of_the_room_after():
+    """With a table's surroundings marked first, the first plan keeps to them; once they are
+    covered (or when no viewpoint can cover them), the rest of the room is planned."""
+    grid, free, occ = _room(8.0, 4.0)
+    table = _cells(grid, 6.0, 6.8, 1.5, 2.3)
+    free, occ = free & ~table, occ | table
+    first = _cells(grid, 5.6, 7.2, 1.1, 2.7)
+    room = free.copy()
+    covered = np.zeros(grid.shape, dtype=bool)
+    explorer = InRoomExplorer(RADIUS, ExplorerConfig(d_cover=1.5), rng=np.random.default_rng(4))
+    plan = explorer.plan(grid, free, occ, room, covered, np.array([1.0, 2.0]), first)
+    assert len(plan.waypoints)
+    assert all((first.ravel()[np.ravel_multi_index(grid.to_index(v), grid.shape)]).all()
+               for v in plan.views)
+    covered = first.copy()
+    rest = explorer.plan(grid, free, occ, room, covered, np.array([1.0, 2.0]), first)
+    assert len(rest.waypoints) and np.linalg.norm(rest.waypoints - [6.4, 1.9], axis=1).min() > 1.0
+    # A few cells of wall: too little for any viewpoint's gain to count.
+    scrap = _cells(grid, -0.15, 0.0, 1.9, 2.0)
+    none = np.zeros(grid.shape, dtype=bool)
+    assert not len(explorer._plan(grid, free, occ, room, none, np.array([1.0, 2.0]),
+                                  scrap).waypoints)
+    assert len(explorer.plan(grid, free, occ, room, none, np.array([1.0, 2.0]),
+                             scrap).waypoints)
+

@@ -82,8 +82,7 @@ class RoomExploration:
         pano = self.parts.perception.panorama
         if occ.grid is None:
             return
-        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y),
-                                     self.parts.config.exploration.d_cover,
+        self._add_seen(coverage_mask(occ, (obs.pose.x, obs.pose.y), self.d_cover,
                                      self.parts.config.exploration.seen_rays, pano.pose.yaw,
                                      pano.fov))
 
@@ -145,7 +144,7 @@ class RoomExploration:
                 return self._room_entry(room, mask)
             with parts.timed("explore"):
                 plan = self.explorer.plan(occ.grid, occ.free(), occ.blocked(parts.body), mask,
-                                          covered, here)
+                                          covered, here, self._supports(rid, occ.grid))
             if len(plan.waypoints):
                 g.set_room_state(rid, "exploring")
                 self._view = (plan.waypoints[0], plan.views[0])
@@ -160,6 +159,29 @@ class RoomExploration:
             parts.event(t, f"room query: go to {nxt}")
         self._purpose = Phase.EXPLORE
         return self._frontier(here)
+
+    def _supports(self, rid: str, grid: GridSpec) -> np.ndarray | None:
+        """For a small goal, the cells within ``SUPPORT_REACH`` of the tables, counters,
+        desks and shelves seen in the room: the surface a cup stands on is looked at first.
+        ``None`` for a goal too large to stand on one, or a room without any."""
+        if self.d_cover >= self.parts.config.exploration.d_cover:
+            return None
+        g = self.parts.builder.graph
+        out = None
+        for obj in g.objects.values():
+            if obj.category not in SUPPORTS or obj.rejected or obj.room != rid:
+                continue
+            half = np.asarray(obj.size[:2]) / 2 + SUPPORT_REACH
+            lo = grid.to_index(np.asarray(obj.center[:2]) - half)
+            hi = grid.to_index(np.asarray(obj.center[:2]) + half)
+            r0, r1 = sorted((int(lo[0]), int(hi[0])))
+            c0, c1 = sorted((int(lo[1]), int(hi[1])))
+            r0, c0 = max(r0, 0), max(c0, 0)
+            if r0 >= grid.rows or c0 >= grid.cols or r1 < 0 or c1 < 0:
+                continue
+            out = np.zeros(grid.shape, dtype=bool) if out is None else out
+            out[r0:r1 + 1, c0:c1 + 1] = True
+        return out
 
     def phase(self, here: np.ndarray) -> Phase:
         """Coverage while in the room being covered; on the way to it, transit."""

@@ -43,6 +43,7 @@ from scipy import ndimage
 from sysnav.control.global_planner import cost_grid, sweep_from
 from sysnav.grid import GridSpec
 from sysnav.scene.builder import D_COVER
+from sysnav.vocabulary import TYPICAL_SIZE
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,20 @@ class ExplorerConfig:
     stick: float = 1.0
     close_holes: int = 2
     reject_radius: float = 0.6
+    goal_sized: bool = True
+    reference_size: float = 0.5
+    min_cover: float = 1.5
+
+
+def goal_cover(config: ExplorerConfig, category: str) -> float:
+    """The coverage distance for a goal of this category: ``d_cover`` is what a detector
+    needs for an object of ``reference_size``; a smaller known object (``TYPICAL_SIZE``) is
+    found from nearer, by the square root of the size ratio (the simulated detector's law,
+    between a fixed pixel count's linear one and none), down to ``min_cover``."""
+    size = TYPICAL_SIZE.get(category)
+    if not config.goal_sized or size is None or size >= config.reference_size:
+        return config.d_cover
+    return max(config.min_cover, config.d_cover * math.sqrt(size / config.reference_size))
 
 
 @dataclass
@@ -193,12 +208,23 @@ class InRoomExplorer:
         return gap <= self.config.reject_radius
 
     def plan(self, grid: GridSpec, free: np.ndarray, occupied: np.ndarray, room: np.ndarray,
-             covered: np.ndarray, robot: np.ndarray) -> ExplorationPlan:
+             covered: np.ndarray, robot: np.ndarray, first: np.ndarray | None = None
+             ) -> ExplorationPlan:
         """A coverage tour of the room's uncovered surface from the robot's position.
 
         All masks are on ``grid``: ``occupied`` the cells the robot cannot stand in
         (obstacles, and steps it cannot climb), ``room`` the room's mask, ``covered`` cells
-        already seen from within ``d_cover``."""
+        already seen from within ``d_cover``; while any of the surface in ``first`` is
+        uncovered, the tour covers that alone (the tables a cup may stand on, before the
+        open floor; when no viewpoint covers enough of it, the whole surface)."""
+        plan = self._plan(grid, free, occupied, room, covered, robot, first)
+        if first is not None and not len(plan.waypoints):
+            plan = self._plan(grid, free, occupied, room, covered, robot, None)
+        return plan
+
+    def _plan(self, grid: GridSpec, free: np.ndarray, occupied: np.ndarray, room: np.ndarray,
+              covered: np.ndarray, robot: np.ndarray, first: np.ndarray | None
+              ) -> ExplorationPlan:
         cfg = self.config
         empty = ExplorationPlan(np.zeros((0, 2)), [], 0, 0.0)
         rows, cols = np.nonzero(room)
@@ -215,7 +241,10 @@ class InRoomExplorer:
         w_free, w_occ, w_room = free[win], occupied[win], room[win]
         w_grown = ndimage.binary_dilation(w_room, iterations=2)
         boundary = ~w_free & ndimage.binary_dilation(w_free & w_room)
-        sr, sc = np.nonzero(boundary & w_grown & ~covered[win])
+        surface = boundary & w_grown & ~covered[win]
+        if first is not None and (surface & first[win]).any():
+            surface &= first[win]
+        sr, sc = np.nonzero(surface)
         if len(sr) == 0:
             return empty
         if len(sr) > cfg.max_surface:
