@@ -256,3 +256,23 @@ def test_the_tables_surface_is_toured_first_and_the_rest_of_the_room_after():
     assert len(explorer.plan(grid, free, occ, room, none, np.array([1.0, 2.0]),
                              scrap).waypoints)
 
+
+def test_a_frontier_of_a_few_cells_is_still_a_way_on():
+    """A mapped room whose only opening onto unknown space is a gap of a few cells: the
+    fallback goes there rather than giving up, and gives up once it is rejected."""
+    from sysnav.agents.rooms import nearest_frontier
+
+    grid, free, occ = _room(6.0, 4.0, margin=1.0)
+    gap = _cells(grid, 5.95, 6.2, 1.75, 2.25)
+    occ = occ & ~gap
+    free = free | gap
+    known = free | occ
+    never = lambda xy: np.zeros(len(xy), dtype=bool)  # noqa: E731
+    roomy = free & ndimage.binary_dilation(~known) & \
+        (ndimage.distance_transform_edt(~occ) * grid.resolution > 0.2)
+    assert 0 < roomy.sum() < 5
+    target = nearest_frontier(grid, free, known, occ, np.array([1.0, 2.0]), 0.1, never)
+    assert target is not None and target[0] > 5.9 and abs(target[1] - 2.0) < 0.2
+    everywhere = lambda xy: np.ones(len(xy), dtype=bool)  # noqa: E731
+    assert nearest_frontier(grid, free, known, occ, np.array([1.0, 2.0]), 0.1,
+                            everywhere) is None

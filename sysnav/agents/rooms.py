@@ -8,17 +8,25 @@ its centroid; when no room has anything left, the nearest frontier.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import replace
+
 import numpy as np
 from scipy import ndimage
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.agents.protocol import Phase
-from sysnav.planning.exploration import InRoomExplorer
+from sysnav.grid import GridSpec
+from sysnav.planning.exploration import InRoomExplorer, goal_cover
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
 from sysnav.scene.graph import ObjectNode, RoomNode
 from sysnav.types import Observation
+from sysnav.vocabulary import SUPPORTS
+
+# How far round a support's footprint its surface counts as the support's (metres).
+SUPPORT_REACH = 0.4
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -31,13 +39,36 @@ def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.insert(a, at[new], b[new])
 
 
+def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
+                     occupied: np.ndarray, here: np.ndarray, radius: float,
+                     rejected: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
+    """The nearest free cell next to unknown space with room for the robot, more than a
+    metre away and not ``rejected``; ``None`` only when there is none. However few such
+    cells are left, they can be the way on: four of them at the edge of a kitchen seen only
+    through its door were all that led to the rest of a home."""
+    frontier = free & ndimage.binary_dilation(~known) & \
+        (ndimage.distance_transform_edt(~occupied) * grid.resolution > radius + 0.1)
+    rr, cc = np.nonzero(frontier)
+    if not len(rr):
+        return None
+    xy = grid.to_world(rr, cc)
+    d = np.linalg.norm(xy - here, axis=1)
+    far = (d > 1.0) & ~rejected(xy)
+    if not far.any():
+        return None
+    return xy[far][int(np.argmin(d[far]))]
+
+
 class RoomExploration:
     name = "rooms"
 
     def reset(self, parts: AgentParts) -> None:
         self.parts = parts
         cfg = parts.config
-        self.explorer = InRoomExplorer(parts.body.radius, cfg.exploration,
+        # A room is covered for this goal: a cup is seen from nearer than a sofa.
+        self.d_cover = goal_cover(cfg.exploration, parts.goal.category)
+        self.explorer = InRoomExplorer(parts.body.radius,
+                                       replace(cfg.exploration, d_cover=self.d_cover),
                                        np.random.default_rng(parts.seed))
         self.policy = RoomPolicy(parts.reasoner, parts.goal, cfg.room_policy)
         self.policy.coverage = self.coverage
@@ -201,20 +232,8 @@ class RoomExploration:
         return xy[int(np.argmin(score))]
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
-        """Frontier fallback: the nearest free cell next to unknown space, other than where
-        the base autonomy already failed to go."""
+        """Frontier fallback (``nearest_frontier``), other than where the base autonomy
+        already failed to go."""
         occ = self.parts.perception.map
-        free = occ.free()
-        unknown = ~occ.known()
-        frontier = free & ndimage.binary_dilation(unknown) & \
-            (ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution >
-             self.parts.body.radius + 0.1)
-        rr, cc = np.nonzero(frontier)
-        if len(rr) < 5:
-            return None
-        xy = occ.grid.to_world(rr, cc)
-        d = np.linalg.norm(xy - here, axis=1)
-        far = (d > 1.0) & ~self.explorer.near_rejected(xy)
-        if not far.any():
-            return None
-        return xy[far][int(np.argmin(d[far]))]
+        return nearest_frontier(occ.grid, occ.free(), occ.known(), occ.occupied(), here,
+                                self.parts.body.radius, self.explorer.near_rejected)
