@@ -233,3 +233,33 @@ def test_a_relation_rejected_on_a_partial_view_is_asked_again_once_the_anchor_gr
     assert other.verify(cushion, g, {}) is False
     g.objects["obj_1"].center = (0.6, 4.7, 0.46)
     assert other.recheck(g) == []
+
+
+def test_a_relation_is_asked_of_anchors_within_reach_once_a_pair_until_a_box_moves():
+    """A book and three pictures: one on the wall beside it, two across the home. Only the
+    near one is asked about; when a new picture turns up nearby and the book is checked
+    again, the unchanged pair is not asked again, the new one is."""
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.types import Constraint
+
+    g = SceneGraph()
+    g.objects["obj_0"] = ObjectNode("obj_0", "book", 0.9, (1.0, 1.0, 0.8), (0.24, 0.17, 0.04))
+    for oid, xy in (("obj_1", (2.5, 1.0)), ("obj_2", (7.0, 5.0)), ("obj_3", (9.0, 1.0))):
+        g.objects[oid] = ObjectNode(oid, "picture", 0.9, (*xy, 1.5), (0.05, 0.6, 0.4))
+    goal = Goal("book", [Constraint("relation", "picture", "near")], "book, near the picture")
+    reasoner = PriorReasoner(shared_encoder())
+    manager = TargetManager(reasoner, goal)
+    book = g.objects["obj_0"]
+    assert manager.verify(book, g, {}) is False
+    asked = [r.context for r in reasoner.log.records if r.kind == "relation"]
+    assert [c["b"] for c in asked] == ["obj_1"]
+    g.objects["obj_4"] = ObjectNode("obj_4", "picture", 0.9, (1.0, 2.6, 1.5), (0.6, 0.05, 0.4))
+    assert manager.recheck(g) == ["obj_0"]
+    assert manager.verify(book, g, {}) is False
+    asked = [r.context for r in reasoner.log.records if r.kind == "relation"]
+    assert [c["b"] for c in asked] == ["obj_1", "obj_4"]
+    g.objects["obj_4"].center = (1.0, 2.2, 1.5)
+    assert manager.recheck(g) == ["obj_0"] and manager.verify(book, g, {}) is True
+    assert [r.context["b"] for r in reasoner.log.records if r.kind == "relation"] == \
+        ["obj_1", "obj_4", "obj_4"]

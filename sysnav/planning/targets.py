@@ -18,7 +18,7 @@ from sysnav.perception.instances import ObjectInstance
 from sysnav.planning.contexts import object_info
 from sysnav.planning.exploration import line_of_sight
 from sysnav.planning.room_typing import RoomTyping
-from sysnav.reasoning.protocol import Reasoner
+from sysnav.reasoning.protocol import ObjectInfo, Reasoner
 from sysnav.reasoning.relations import NEAR, gap_2d
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
@@ -45,6 +45,24 @@ class TargetManager:
         self.unmet: dict[str, float] = {}
         self._fallen_back: set[str] = set()
         self._relation_views: dict[str, dict[str, np.ndarray]] = {}
+        self._asked: dict[tuple[str, str, str], tuple[np.ndarray, bool]] = {}
+
+    def _relation(self, a: ObjectInfo, b: ObjectInfo, relation: str) -> bool:
+        """Whether ``a`` stands in ``relation`` to ``b``: the reasoner's verdict, asked once a
+        pair while neither box has moved by ``RECHECK_MOVE``, and not asked at all of an
+        anchor beyond ``RECHECK_RANGE``, where no relation a goal can name holds (a VLM
+        asked whether a book is near each picture in the home, again at every new one,
+        answered 70 questions in one episode)."""
+        if gap_2d(a, b) > RECHECK_RANGE:
+            return False
+        key = (a.id, b.id, relation)
+        boxes = np.concatenate([a.lo, a.hi, b.lo, b.hi])
+        known = self._asked.get(key)
+        if known is not None and np.abs(known[0] - boxes).max() < RECHECK_MOVE:
+            return known[1]
+        holds = self.reasoner.relation(a, b, relation).holds
+        self._asked[key] = (boxes, holds)
+        return holds
 
     def candidates(self, graph: SceneGraph, t: float = float("inf")) -> list[ObjectNode]:
         """Unrejected instances of the goal category, less those deferred past ``t``."""
@@ -149,9 +167,8 @@ class TargetManager:
                 holds = False
                 for other in sorted(others, key=lambda o: np.linalg.norm(
                         np.subtract(o.center, node.center))):
-                    verdict = self.reasoner.relation(info, object_info(
-                        other, instances.get(other.id)), c.relation or "near")
-                    if verdict.holds:
+                    if self._relation(info, object_info(other, instances.get(other.id)),
+                                      c.relation or "near"):
                         graph.relate(node.id, other.id, c.relation or "near")
                         holds = True
                         break
