@@ -111,3 +111,12 @@ def test_a_hand_edited_run_json_with_a_bad_setting_exits_2_with_one_line(tmp_pat
     res = run_cli("eval", "--rerun", str(path), "--out", str(tmp_path / "o"))
     assert res.returncode == 2 and "unknown key 'early_stop'" in res.stderr, res.stderr
     assert EvalSettings.from_dict(EvalSettings().to_dict()) == EvalSettings()
+    # A run from before cameras were named saw the working image alone, and reruns so.
+    before = EvalSettings().to_dict()
+    del before["camera"]
+    assert EvalSettings.from_dict(before).camera == "sim-1k"
+    assert EvalSettings().camera == "theta-z1"
+    run["settings"] = dict(EvalSettings().to_dict(), camera="gopro")
+    path.write_text(json.dumps(run))
+    res = run_cli("eval", "--rerun", str(path), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "unknown camera 'gopro'" in res.stderr, res.stderr

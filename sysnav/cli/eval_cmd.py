@@ -236,7 +236,7 @@ def _add_latency(summary: dict[str, Any], results: list[dict[str, Any]], out: Pa
 def _eval(args: argparse.Namespace) -> int:
     from sysnav.eval.episodes import load_episodes
     from sysnav.eval.executors import make_executor
-    from sysnav.eval.assemble import EvalSettings, check_reasoner_settings
+    from sysnav.eval.assemble import EvalSettings, check_settings
     from sysnav.eval.job import EvalJob
     from sysnav.eval.metrics import summarise
     from sysnav.eval.report import write_report
@@ -273,7 +273,7 @@ def _eval(args: argparse.Namespace) -> int:
     if limit:
         episodes = episodes[:limit]
     out = Path(args.out or f"runs/eval-{args.suite or path.stem}-{settings.agent}")
-    check_reasoner_settings(settings)
+    check_settings(settings)
     if args.record:
         from sysnav.eval.recording import require_rerun
         require_rerun()

@@ -115,7 +115,7 @@ def _navigate(args: argparse.Namespace) -> int:
     from sysnav.agents.registry import make_agent
     from sysnav.cli.run_cmd import settings_from
     from sysnav.embodiments import get_embodiment
-    from sysnav.eval.assemble import check_reasoner_settings, make_reasoner
+    from sysnav.eval.assemble import check_settings, make_reasoner
     from sysnav.reasoning.embedding import shared_encoder
     from sysnav.reasoning.goal import GoalParser
     from sysnav.ros2.navigator import Navigator, NavigatorConfig, Output, spin
@@ -125,7 +125,7 @@ def _navigate(args: argparse.Namespace) -> int:
     if settings.reasoner == "oracle":
         raise SysNavInputError("--reasoner oracle reads world truth; the navigator takes "
                                "prior, vlm or replay:PATH")
-    check_reasoner_settings(settings)
+    check_settings(settings)
     topics = Topics().remapped(args.remap)
     body = get_embodiment(settings.embodiment)
     detector, simulated = _detector(args, settings.seed)

@@ -118,9 +118,19 @@ def vlm_config(settings: EvalSettings):
         raise SysNavInputError(str(exc)) from None
 
 
-def check_reasoner_settings(settings: EvalSettings) -> None:
-    """What can be checked before any episode runs: a VLM's endpoint and model, a replay's
-    transcripts being there."""
+def check_settings(settings: EvalSettings) -> None:
+    """What can be checked before any episode runs: the detector preset, the camera and the
+    body named, a VLM's endpoint and model, a replay's transcripts being there."""
+    if settings.detector not in DETECTOR_PRESETS:
+        raise SysNavInputError(f"unknown detector preset {settings.detector!r}; choose from "
+                               f"{', '.join(DETECTOR_PRESETS)}")
+    if settings.camera not in CAMERAS:
+        raise SysNavInputError(f"unknown camera {settings.camera!r}; choose from "
+                               f"{', '.join(CAMERAS)}")
+    try:
+        get_embodiment(settings.embodiment)
+    except (KeyError, ValueError) as exc:
+        raise SysNavInputError(str(exc).strip("'\"")) from None
     name = check_reasoner(settings.reasoner)
     if name == "vlm":
         vlm_config(settings)
@@ -173,12 +183,7 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     from sysnav.reasoning.goal import GoalParser
     from sysnav.sim.sim_detector import SimDetector
 
-    if settings.detector not in DETECTOR_PRESETS:
-        raise SysNavInputError(f"unknown detector preset {settings.detector!r}; choose from "
-                               f"{', '.join(DETECTOR_PRESETS)}")
-    if settings.camera not in CAMERAS:
-        raise SysNavInputError(f"unknown camera {settings.camera!r}; choose from "
-                               f"{', '.join(CAMERAS)}")
+    check_settings(settings)
     body = get_embodiment(settings.embodiment)
     sim_config = (SimConfig.habitat() if body.discrete
                   else SimConfig(panorama=CAMERAS[settings.camera]))
