@@ -263,3 +263,37 @@ def test_a_relation_is_asked_of_anchors_within_reach_once_a_pair_until_a_box_mov
     assert manager.recheck(g) == ["obj_0"] and manager.verify(book, g, {}) is True
     assert [r.context["b"] for r in reasoner.log.records if r.kind == "relation"] == \
         ["obj_1", "obj_4", "obj_4"]
+
+
+def test_an_attribute_read_from_a_far_first_view_is_read_again_from_a_better_one():
+    """Constraints episode 0004, "cushion, gray": seen first from across the room, the
+    cushion's few pixels read green and it was rejected; the robot later stopped at another
+    cushion. Once its best view has twice the pixels, the colour is read again."""
+    from sysnav.perception.instances import ObjectInstance
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.types import Constraint
+
+    def view(rgb: tuple[int, int, int], side: int) -> np.ndarray:
+        out = np.zeros((side, side, 4), dtype=np.uint8)
+        out[..., :3], out[..., 3] = rgb, 255
+        return out
+
+    g = SceneGraph()
+    g.objects["obj_0"] = ObjectNode("obj_0", "cushion", 0.9, (1.0, 1.0, 0.5), (0.4, 0.4, 0.15))
+    inst = ObjectInstance("obj_0", {"cushion": 0.9}, np.array([[0.8, 0.8, 0.45],
+                                                               [1.2, 1.2, 0.55]]), 0.9)
+    inst.best_view, inst.best_pixels = view((60, 150, 60), 4), 16
+    goal = Goal("cushion", [Constraint("attribute", "gray", "color")], "cushion, gray")
+    reasoner = PriorReasoner(shared_encoder())
+    manager = TargetManager(reasoner, goal)
+    cushion = g.objects["obj_0"]
+    assert manager.verify(cushion, g, {"obj_0": inst}) is False
+    inst.best_view, inst.best_pixels = view((128, 128, 128), 5), 25
+    assert manager.recheck(g, {"obj_0": inst}) == []
+    inst.best_view, inst.best_pixels = view((128, 128, 128), 8), 64
+    assert manager.recheck(g, {"obj_0": inst}) == ["obj_0"]
+    assert manager.candidates(g) == [cushion]
+    assert manager.verify(cushion, g, {"obj_0": inst}) is True
+    assert cushion.attributes["color"] == "gray"
+

@@ -100,7 +100,7 @@ class AgentParts:
         """The nearest candidate whose constraints hold (checked on demand, paper IV-A)."""
         g = self.builder.graph
         insts = self.perception.fusion.instances
-        self.targets.recheck(g)
+        self.targets.recheck(g, insts)
         for node in self.nearest_first(self.targets.candidates(g, t), here):
             if self.targets.verify(node, g, insts):
                 return node, f"target candidate {node.id} ({node.category})"

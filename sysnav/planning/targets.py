@@ -33,6 +33,7 @@ MAX_DEFERS = 3
 ROOM_SURE = 0.6
 RECHECK_RANGE = NEAR + 0.5
 RECHECK_MOVE = 0.1
+REREAD_GROWTH = 2.0
 
 
 class TargetManager:
@@ -46,6 +47,8 @@ class TargetManager:
         self._fallen_back: set[str] = set()
         self._relation_views: dict[str, dict[str, np.ndarray]] = {}
         self._asked: dict[tuple[str, str, str], tuple[np.ndarray, bool]] = {}
+        # Candidate id -> the best view's pixels when its attribute was read.
+        self._read_at: dict[str, int] = {}
 
     def _relation(self, a: ObjectInfo, b: ObjectInfo, relation: str) -> bool:
         """Whether ``a`` stands in ``relation`` to ``b``: the reasoner's verdict, asked once a
@@ -123,11 +126,31 @@ class TargetManager:
                 view[o.id] = _box(o)
         return view
 
-    def recheck(self, graph: SceneGraph) -> list[str]:
+    def _better_view(self, node_id: str, instances: dict[str, ObjectInstance]) -> bool:
+        """Whether the candidate's best view has grown ``REREAD_GROWTH`` times since its
+        attribute was read: a colour read from a far, few-pixel first view mixes in the wall
+        behind it (a gray cushion read green from across the room)."""
+        inst = instances.get(node_id)
+        at = self._read_at.get(node_id)
+        return inst is not None and at is not None and \
+            inst.best_pixels >= REREAD_GROWTH * max(at, 1)
+
+    def recheck(self, graph: SceneGraph,
+                instances: dict[str, ObjectInstance] | None = None) -> list[str]:
         """Candidates rejected by a relation alone whose view has changed since (an anchor
         found later, or grown from a partial first view: a cushion judged not on an armchair
-        whose seat was half seen) are candidates again, to be verified anew; their ids."""
+        whose seat was half seen), and candidates rejected by an attribute read from a view
+        since bettered, are candidates again, to be verified anew; their ids."""
         again = []
+        for k in [k for k in self._read_at if self.verdicts.get(k) is False]:
+            node = graph.objects.get(k)
+            if node is not None and self._better_view(k, instances or {}) and \
+                    k not in self._fallen_back:
+                self.verdicts.pop(k, None)
+                self.unmet.pop(k, None)
+                self._relation_views.pop(k, None)
+                graph.reconsider(k)
+                again.append(k)
         for k, before in list(self._relation_views.items()):
             node = graph.objects.get(k)
             if node is None:
@@ -155,9 +178,11 @@ class TargetManager:
         for c in self.goal.constraints:
             if c.kind == "attribute":
                 attr = c.relation or "color"
-                if attr not in node.attributes:
+                if attr not in node.attributes or self._better_view(node.id, instances):
                     graph.set_attribute(node.id, attr,
                                         self.reasoner.object_attribute(info, attr).value)
+                    inst = instances.get(node.id)
+                    self._read_at[node.id] = inst.best_pixels if inst is not None else 0
                 if node.attributes[attr] != c.value:
                     unmet.add(c.kind)
                     near *= 0.1
