@@ -9,7 +9,7 @@ import numpy as np
 from sysnav.grid import GridSpec
 from sysnav.planning.exploration import line_of_sight
 from sysnav.planning.targets import (MAX_DEFERS, REACH, TargetManager, approach_pose,
-                                     box_gap, closer_pose, in_reach, stop_tolerance)
+                                     box_gap, closer_pose, in_reach, sight_map, stop_tolerance)
 from sysnav.scene.graph import ObjectNode, SceneGraph
 from sysnav.types import Goal
 
@@ -297,3 +297,20 @@ def test_an_attribute_read_from_a_far_first_view_is_read_again_from_a_better_one
     assert manager.verify(cushion, g, {"obj_0": inst}) is True
     assert cushion.attributes["color"] == "gray"
 
+
+def test_a_keyboard_whose_far_fused_box_sank_into_its_desk_still_has_an_approach_pose():
+    """Constraints episode 0019 with the 3840x1920 camera: the white keyboard was fused from
+    a far view, its box 3 cm into the 0.755 m desk it lies on; aiming over furniture lower
+    than the box's bottom, every line of sight crossed the desk and the keyboard was put off
+    for want of an approach pose until rejected. The line aims at the box centre."""
+    grid, free, occ, top = _map([(2.5, 3.8, 2.4, 3.2, 0.755)])
+    node = _node((3.0, 2.85, 0.75), (0.45, 0.15, 0.06))
+    node.category = "keyboard"
+    pose = approach_pose(grid, free, occ, node, np.array([3.0, 1.0]), RADIUS, top)
+    assert pose is not None and pose[1] < 2.4
+    # A chair behind the same desk, its centre below the desk top, stays out of sight.
+    chair = _node((3.0, 3.6, 0.45), (0.5, 0.5, 0.9))
+    grid, free, occ, top = _map([(2.5, 3.8, 2.4, 3.2, 0.755)], h=5.0)
+    see = sight_map(grid, free, occ, top, chair)
+    r, c = grid.to_index(np.array([3.0, 2.8]))
+    assert not see[r, c]

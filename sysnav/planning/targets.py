@@ -298,15 +298,15 @@ def sight_map(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.nd
               node: ObjectNode) -> np.ndarray:
     """Cells a line of sight to the object may cross: all but occupied cells that stand in
     the way. The object's own cells (its box grown by one cell, no more, or the wall a
-    mirror hangs on would be seen through) do not; nor does furniture lower than the
-    object's bottom (the counter under a cup: the camera looks over it); walls and other
-    tall cells (observed top at least ``TALL``) always do, so a mirror on the far side of a
-    wall is not "seen" from this side."""
+    mirror hangs on would be seen through) do not; nor does furniture lower than the box
+    centre the line aims at (the counter under a cup: the camera looks over it; a keyboard
+    whose box, fused from a far view, sank into the desk it lies on); walls and other tall
+    cells (observed top at least ``TALL``) always do, so a mirror on the far side of a wall
+    is not "seen" from this side."""
     see = free | ~occupied
     see[box_window(grid, node, grid.resolution)] = True
     if top is not None:
-        bottom = node.center[2] - node.size[2] / 2
-        see |= top < min(bottom + 0.03, TALL)
+        see |= top < min(node.center[2] + 0.03, TALL)
     return see
 
 
