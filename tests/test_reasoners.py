@@ -218,6 +218,31 @@ def test_prior_names_the_rooms_of_generated_buildings_from_their_objects():
     assert len(storage) >= 8 and storage.count("storage") >= 0.75 * len(storage)
 
 
+def test_prior_names_the_living_rooms_of_generated_apartments():
+    """Over the rooms of eight generated apartments, with "living room" as the prompt most
+    living rooms read as dining rooms (a sofa, a TV and an armchair taken for dining
+    furniture), and a room constraint "in the living room" rejected the goal in them."""
+    from sysnav.sim.generator import generate_world
+
+    prior = PriorReasoner(rooms="home")
+    living: list[str] = []
+    right = total = 0
+    for seed in range(9200, 9208):
+        world = generate_world("apartment", seed, 8)
+        for room in world.rooms:
+            objs = [ObjectInfo(o.id, o.category, 0.8, o.center, o.size)
+                    for o in world.objects if o.room == room.id]
+            if not objs:
+                continue
+            guess = prior.room_category(RoomInfo(room.id, objects=objs)).type
+            right += guess == room.type
+            total += 1
+            if room.type == "living_room":
+                living.append(guess)
+    assert len(living) >= 6 and living.count("living_room") >= 0.8 * len(living)
+    assert right / total >= 0.8
+
+
 def test_the_prior_weighs_a_glimpse_of_the_goal_by_its_confidence(prior):
     """A room with nothing in it but a confident glimpse of the goal beats a room of
     unrelated things; one at the detector's noise floor adds nothing; a confirmed object

@@ -40,9 +40,12 @@ OTHER_ROOM = 0.7
 # Room words as the language model reads them best, measured on the rooms of 12 generated
 # buildings (``scripts/reasoner_eval.py --kind building --seed 700``): with the dictionary
 # words, "pantry" drew storerooms (33 of 45) and labs (16 of 45), since a pantry is a food
-# store; with these, room types from objects went from 65% to 77% right.
+# store; with these, room types from objects went from 65% to 77% right. In homes, "living
+# room" alone drew 10 of 20 living rooms to "dining room" (a sofa, a TV and an armchair read
+# as dining furniture); "living room lounge" types 17 of 20 right there and 20 of 20 in 20
+# further apartments (seed 9100: rooms 79% to 90% right).
 _ROOM_PROMPTS = {"pantry": "kitchenette", "lab": "laboratory",
-                 "restroom": "restroom with toilets"}
+                 "restroom": "restroom with toilets", "living_room": "living room lounge"}
 
 
 def _ensemble(encoder: TextEncoder, templates: tuple[str, ...], words: list[str]) -> np.ndarray:
