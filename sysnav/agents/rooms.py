@@ -43,9 +43,9 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
                      occupied: np.ndarray, here: np.ndarray, radius: float,
                      rejected: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
     """The nearest free cell next to unknown space with room for the robot, more than a
-    metre away and not ``rejected``; ``None`` only when there is none. However few such
-    cells are left, they can be the way on: four of them at the edge of a kitchen seen only
-    through its door were all that led to the rest of a home."""
+    metre away and not ``rejected``; ``None`` only when there is none: however few such
+    cells are left, they may be the only way on (the edge of a room seen through its
+    door)."""
     frontier = free & ndimage.binary_dilation(~known) & \
         (ndimage.distance_transform_edt(~occupied) * grid.resolution > radius + 0.1)
     rr, cc = np.nonzero(frontier)

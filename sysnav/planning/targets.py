@@ -53,9 +53,8 @@ class TargetManager:
     def _relation(self, a: ObjectInfo, b: ObjectInfo, relation: str) -> bool:
         """Whether ``a`` stands in ``relation`` to ``b``: the reasoner's verdict, asked once a
         pair while neither box has moved by ``RECHECK_MOVE``, and not asked at all of an
-        anchor beyond ``RECHECK_RANGE``, where no relation a goal can name holds (a VLM
-        asked whether a book is near each picture in the home, again at every new one,
-        answered 70 questions in one episode)."""
+        anchor beyond ``RECHECK_RANGE``, where no relation a goal can name holds: each
+        question costs a VLM's user seconds and money."""
         if gap_2d(a, b) > RECHECK_RANGE:
             return False
         key = (a.id, b.id, relation)
@@ -128,8 +127,8 @@ class TargetManager:
 
     def _better_view(self, node_id: str, instances: dict[str, ObjectInstance]) -> bool:
         """Whether the candidate's best view has grown ``REREAD_GROWTH`` times since its
-        attribute was read: a colour read from a far, few-pixel first view mixes in the wall
-        behind it (a gray cushion read green from across the room)."""
+        attribute was read: a colour read from a far, few-pixel first view mixes in what
+        lies behind the object."""
         inst = instances.get(node_id)
         at = self._read_at.get(node_id)
         return inst is not None and at is not None and \
@@ -299,8 +298,8 @@ def sight_map(grid: GridSpec, free: np.ndarray, occupied: np.ndarray, top: np.nd
     """Cells a line of sight to the object may cross: all but occupied cells that stand in
     the way. The object's own cells (its box grown by one cell, no more, or the wall a
     mirror hangs on would be seen through) do not; nor does furniture lower than the box
-    centre the line aims at (the counter under a cup: the camera looks over it; a keyboard
-    whose box, fused from a far view, sank into the desk it lies on); walls and other tall
+    centre the line aims at (the counter under a cup: the camera looks over it, even when
+    the cup's box, fused from a far view, sinks into the counter); walls and other tall
     cells (observed top at least ``TALL``) always do, so a mirror on the far side of a wall
     is not "seen" from this side."""
     see = free | ~occupied

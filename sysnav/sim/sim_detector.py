@@ -125,8 +125,8 @@ class SimDetector:
         reads: the working count scaled by the area ratio where that is well past
         ``min_pixels`` (the rule no longer cares), else counted in a full-resolution crop
         of the instance's box, grown by a working pixel all round. An instance with no
-        working pixel spans less than the scale squared in the full image, far below any
-        ``min_pixels``, and stays unseen."""
+        working pixel is not looked for: it lies between the working pixels' centres, under
+        a working pixel across (for the Theta Z1's stream, a few of its pixels)."""
         h, w = instance.shape
         scale = full.width / w
         out = counts * scale * scale
