@@ -47,11 +47,13 @@ def _domain() -> int:
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory) -> tuple[Path, str, str, dict]:
-    """The demo episode as a world file, its start and goal, and ``sysnav run``'s result."""
+    """The demo episode as a world file, its start and goal, and ``sysnav run``'s result
+    with the 1024x512 camera: the simulator node publishes the working image alone."""
     world, ep = demo_episode("wheeled")
     path = tmp_path_factory.mktemp("ros2") / "demo.json"
     save_world(world, path)
-    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary="any"), 0)
+    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary="any",
+                                                         camera="sim-1k"), 0)
     ref = run_episode(parts, ep).result.to_dict()
     start = ",".join(f"{v}" for v in ep.start)
     return path, start, ep.goal, ref
