@@ -191,30 +191,33 @@ def test_oracle_reads_the_truth():
 
 
 @pytest.mark.slow
+def _typed(rooms: str, kind: str, seeds, n_rooms: int) -> list[tuple[str, str]]:
+    """(true type, the prior's type from the room's objects) for every furnished room of
+    the generated worlds."""
+    from sysnav.sim.generator import generate_world
+
+    prior = PriorReasoner(rooms=rooms)
+    out = []
+    for seed in seeds:
+        world = generate_world(kind, seed, n_rooms)
+        for room in world.rooms:
+            objs = [ObjectInfo(o.id, o.category, 0.8, o.center, o.size)
+                    for o in world.objects if o.room == room.id]
+            if objs:
+                out.append((room.type,
+                            prior.room_category(RoomInfo(room.id, objects=objs)).type))
+    return out
+
+
 def test_prior_names_the_rooms_of_generated_buildings_from_their_objects():
     """Room types from the objects in them, over three generated 40-room buildings (117
     furnished rooms). With the dictionary words as prompts the prior read 62% of them right
     and 7 of the 12 storerooms as pantries (a "pantry" is a food store to the language
     model); with the measured room prompts, 72% and every storeroom."""
-    from sysnav.sim.generator import generate_world
-
-    prior = PriorReasoner(rooms="building")
-    right = total = 0
-    storage: list[str] = []
-    for seed in (40, 41, 42):
-        world = generate_world("building", seed, 40)
-        for room in world.rooms:
-            objs = [ObjectInfo(o.id, o.category, 0.8, o.center, o.size)
-                    for o in world.objects if o.room == room.id]
-            if not objs:
-                continue
-            guess = prior.room_category(RoomInfo(room.id, objects=objs)).type
-            right += guess == room.type
-            total += 1
-            if room.type == "storage":
-                storage.append(guess)
-    assert total > 100
-    assert right / total >= 0.68
+    typed = _typed("building", "building", (40, 41, 42), 40)
+    storage = [guess for truth, guess in typed if truth == "storage"]
+    assert len(typed) > 100
+    assert sum(truth == guess for truth, guess in typed) / len(typed) >= 0.68
     assert len(storage) >= 8 and storage.count("storage") >= 0.75 * len(storage)
 
 
@@ -222,25 +225,10 @@ def test_prior_names_the_living_rooms_of_generated_apartments():
     """Over the rooms of eight generated apartments, with "living room" as the prompt most
     living rooms read as dining rooms (a sofa, a TV and an armchair taken for dining
     furniture), and a room constraint "in the living room" rejected the goal in them."""
-    from sysnav.sim.generator import generate_world
-
-    prior = PriorReasoner(rooms="home")
-    living: list[str] = []
-    right = total = 0
-    for seed in range(9200, 9208):
-        world = generate_world("apartment", seed, 8)
-        for room in world.rooms:
-            objs = [ObjectInfo(o.id, o.category, 0.8, o.center, o.size)
-                    for o in world.objects if o.room == room.id]
-            if not objs:
-                continue
-            guess = prior.room_category(RoomInfo(room.id, objects=objs)).type
-            right += guess == room.type
-            total += 1
-            if room.type == "living_room":
-                living.append(guess)
+    typed = _typed("home", "apartment", range(9200, 9208), 8)
+    living = [guess for truth, guess in typed if truth == "living_room"]
     assert len(living) >= 6 and living.count("living_room") >= 0.8 * len(living)
-    assert right / total >= 0.8
+    assert sum(truth == guess for truth, guess in typed) / len(typed) >= 0.8
 
 
 def test_the_prior_weighs_a_glimpse_of_the_goal_by_its_confidence(prior):
