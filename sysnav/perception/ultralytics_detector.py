@@ -65,27 +65,35 @@ def box_mask(box: np.ndarray, height: int, width: int) -> np.ndarray:
     return mask
 
 
+def seam_overlap(a: np.ndarray, b: np.ndarray, width: int
+                 ) -> tuple[float, float, float, float]:
+    """The largest intersection of boxes ``a`` and ``b`` (x0, y0, x1, y1) over the ways the
+    panorama's seam can place them, their areas, and the shift of ``a``'s x that gives it."""
+    area_a = (a[2] - a[0]) * (a[3] - a[1])
+    area_b = (b[2] - b[0]) * (b[3] - b[1])
+    inter, best = 0.0, 0.0
+    for shift in (0.0, width, -width):
+        ix = max(0.0, min(a[2] + shift, b[2]) - max(a[0] + shift, b[0]))
+        iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+        if ix * iy > inter:
+            inter, best = ix * iy, shift
+    return inter, area_a, area_b, best
+
+
 def merge_duplicates(boxes: np.ndarray, classes: np.ndarray, scores: np.ndarray, width: int,
                      iou: float = 0.5) -> np.ndarray:
     """Indices to keep: of two same-class boxes overlapping by ``iou`` (seam-aware), the
     higher score."""
-    order = np.argsort(-scores)
     keep: list[int] = []
-    for i in order:
+    for i in np.argsort(-scores):
         dup = False
         for j in keep:
             if classes[i] != classes[j]:
                 continue
-            for shift in (0, width, -width):
-                a, b = boxes[i].copy(), boxes[j]
-                a[[0, 2]] += shift
-                ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-                iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-                inter = ix * iy
-                union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-                if union > 0 and inter / union >= iou:
-                    dup = True
-            if dup:
+            inter, area_i, area_j, _ = seam_overlap(boxes[i], boxes[j], width)
+            union = area_i + area_j - inter
+            if union > 0 and inter / union >= iou:
+                dup = True
                 break
         if not dup:
             keep.append(int(i))
@@ -127,18 +135,13 @@ def merge_cut(boxes: np.ndarray, classes: np.ndarray, scores: np.ndarray, width:
         for j in range(len(boxes)):
             if j == i or not alive[j] or classes[j] != classes[i]:
                 continue
-            for shift in (0.0, width, -width):
-                b = boxes[j].copy()
-                b[[0, 2]] += shift
-                a = boxes[i]
-                ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-                iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-                small = min((a[2] - a[0]) * (a[3] - a[1]), (b[2] - b[0]) * (b[3] - b[1]))
-                if small > 0 and ix * iy / small >= cover:
-                    boxes[i] = [min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]),
-                                max(a[3], b[3])]
-                    alive[j] = False
-                    break
+            inter, area_j, area_i, shift = seam_overlap(boxes[j], boxes[i], width)
+            small = min(area_i, area_j)
+            if small > 0 and inter / small >= cover:
+                a, b = boxes[i], boxes[j] + np.array([shift, 0.0, shift, 0.0])
+                boxes[i] = [min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]),
+                            max(a[3], b[3])]
+                alive[j] = False
     return boxes[alive], np.asarray(classes)[alive], scores[alive]
 
 
@@ -206,10 +209,8 @@ class UltralyticsDetector:
                 continue
             # The tile's first column, unwrapped (the first tile starts left of the seam).
             c0 = cols[0] if cols[0] <= cols[-1] else cols[0] - full.width
-            boxes = boxes + np.array([c0, rows[0], c0, rows[0]], dtype=float)
-            shift = np.where(boxes[:, 0] < 0, full.width, 0) + np.where(
-                boxes[:, 0] >= full.width, -full.width, 0)
-            boxes[:, [0, 2]] += shift[:, None]
+            boxes = unwrap_boxes(boxes + np.array([0.0, rows[0], 0.0, rows[0]]), -c0,
+                                 full.width)
             found.append((boxes / scale, classes, scores))
         if not found:
             return np.zeros((0, 4)), np.zeros(0, dtype=int), np.zeros(0)
