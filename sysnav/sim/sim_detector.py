@@ -56,6 +56,13 @@ PRESETS: dict[str, DetectorNoise] = {
 }
 
 
+def _full_index(index: np.ndarray, scale: float, limit: int) -> np.ndarray:
+    """The full image's pixels (rows or columns) that working pixels ``index`` cover."""
+    out = np.unique(np.floor(np.concatenate(
+        [index * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
+    return out[(out >= 0) & (out < limit)]
+
+
 class SimDetector:
     def __init__(self, world: World, mesh: WorldMesh, preset: str | DetectorNoise = "realistic",
                  seed: int = 0) -> None:
@@ -120,20 +127,22 @@ class SimDetector:
         return out if out.any() else mask
 
     def full_pixels(self, tags: np.ndarray, counts: np.ndarray, instance: np.ndarray,
-                    full: FullImage) -> np.ndarray:
+                    full: FullImage, boxes: list | None = None) -> np.ndarray:
         """Each instance's pixel count in the camera's full image, which the pixel rule
         reads: the working count scaled by the area ratio where that is well past
         ``min_pixels`` (the rule no longer cares), else counted in a full-resolution crop
         of the instance's box, grown by a working pixel all round. An instance with no
         working pixel is not looked for: it lies between the working pixels' centres, under
-        a working pixel across (for the Theta Z1's stream, a few of its pixels)."""
+        a working pixel across (for the Theta Z1's stream, a few of its pixels). ``boxes``:
+        the instances' boxes in the working image, when the caller has found them."""
         h, w = instance.shape
         scale = full.width / w
         out = counts * scale * scale
         small = np.flatnonzero(out < 3 * self.noise.min_pixels)
         if not len(small):
             return out
-        boxes = ndimage.find_objects(instance + 1, max_label=self._n)
+        if boxes is None:
+            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
         for i in small:
             tag = int(tags[i])
             rows, cols = boxes[tag]
@@ -144,13 +153,8 @@ class SimDetector:
                 c = np.unique(np.concatenate([cols_at - 1, cols_at, cols_at + 1]) % w)
             else:
                 c = np.arange(cols.start - 1, cols.stop + 1) % w
-            fr = np.unique(np.floor(np.concatenate(
-                [r * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
-            fc = np.unique(np.floor(np.concatenate(
-                [c * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
-            fr = fr[(fr >= 0) & (fr < full.height)]
-            fc = fc[(fc >= 0) & (fc < full.width)]
-            _, inst = full.crop(fr, fc)
+            _, inst = full.crop(_full_index(r, scale, full.height),
+                                _full_index(c, scale, full.width))
             out[i] = float(np.count_nonzero(inst == tag)) if inst is not None else out[i]
         return out
 
@@ -176,14 +180,17 @@ class SimDetector:
         tags = tags[keep]
         dist = dsum[tags] / counts[tags]
         pixels = counts[tags]
+        # Each instance's pixels are looked at inside its bounding box only: one pass over
+        # the image finds every box, for the full image's crops and for the masks.
+        boxes = None
         if full is not None and len(tags):
-            pixels = self.full_pixels(tags, pixels.astype(float), instance, full)
+            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
+            pixels = self.full_pixels(tags, pixels.astype(float), instance, full, boxes)
         p = self.p_detect(dist, self._size[tags], pixels)
         hit = self.rng.random(len(tags)) < p
         dets: list[Detection] = []
-        # Each instance's pixels are looked at inside its bounding box only: one pass over
-        # the image finds every box, and the masks are cut and eroded there.
-        boxes = ndimage.find_objects(instance + 1, max_label=self._n) if hit.any() else []
+        if boxes is None and hit.any():
+            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
         for tag, d, ok in zip(tags, dist, hit):
             if not ok:
                 continue
