@@ -197,10 +197,9 @@ class RoomExploration:
         ``None`` for a goal too large to stand on one, or a room without any."""
         if self.d_cover >= self.parts.config.exploration.d_cover:
             return None
-        g = self.parts.builder.graph
         out = None
-        for obj in g.objects.values():
-            if obj.category not in SUPPORTS or obj.rejected or obj.room != rid:
+        for obj in self.parts.builder.graph.objects_in(rid):
+            if obj.category not in SUPPORTS:
                 continue
             half = np.asarray(obj.size[:2]) / 2 + SUPPORT_REACH
             lo = grid.to_index(np.asarray(obj.center[:2]) - half)
