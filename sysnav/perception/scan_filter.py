@@ -31,23 +31,27 @@ def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
     ``rho``, itself included) whose range is within ``gate`` of its own."""
     n = u.shape[0]
     inv = 1.0 / rho
-    side = int(np.floor(2.0 * inv)) + 3
+    # Cells are offset by two along each axis, so that every neighbour's key, and the key
+    # before it, is a valid index.
+    side = int(np.floor(2.0 * inv)) + 4
     cell = np.empty((n, 3), np.int64)
     key = np.empty(n, np.int64)
     start = np.zeros(side * side * side + 1, np.int64)
     for i in range(n):
         for a in range(3):
-            cell[i, a] = int(np.floor((u[i, a] + 1.0) * inv)) + 1
+            cell[i, a] = int(np.floor((u[i, a] + 1.0) * inv)) + 2
         key[i] = (cell[i, 0] * side + cell[i, 1]) * side + cell[i, 2]
         start[key[i] + 1] += 1
     for c in range(side * side * side):
         start[c + 1] += start[c]
-    fill = start.copy()
+    # A counting sort in place (a copy of ``start`` costs more than the rest of the set-up):
+    # afterwards ``end[c]`` is where cell c's members end, ``end[c - 1]`` where they start.
+    end = start
     su = np.empty((n, 3))
     sr = np.empty(n)
     for i in range(n):
-        j = fill[key[i]]
-        fill[key[i]] += 1
+        j = end[key[i]]
+        end[key[i]] += 1
         su[j, 0], su[j, 1], su[j, 2] = u[i, 0], u[i, 1], u[i, 2]
         sr[j] = r[i]
     bound = rho * rho
@@ -65,15 +69,20 @@ def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
         for dx in range(-1, 2):
             for dy in range(-1, 2):
                 base = ((cell[q, 0] + dx) * side + cell[q, 1] + dy) * side + cell[q, 2]
-                for j in range(start[base - 1], start[base + 2]):
+                for j in range(end[base - 2], end[base + 1]):
                     ex, ey, ez = ux - su[j, 0], uy - su[j, 1], uz - su[j, 2]
                     d = ex * ex + ey * ey + ez * ez
                     near_d[m] = d
                     near_j[m] = j
                     m += d < bound
-        # The k nearest of them in a max-heap on distance.
+        # The k nearest of them in a max-heap on distance (all of them when there are no
+        # more than k: their order does not matter to the median).
         h = 0
-        for t in range(m):
+        if m <= k:
+            for t in range(m):
+                heap_r[t] = sr[near_j[t]]
+            h = m
+        for t in range(m if m > k else 0):
             d, rv = near_d[t], sr[near_j[t]]
             if h < k:
                 p = h
