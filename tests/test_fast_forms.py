@@ -55,3 +55,35 @@ def test_unique_flat_is_numpys_unique_of_flat_indices():
         r = rng.integers(0, 300, int(rng.integers(0, 5000))) // int(rng.integers(1, 20))
         c = rng.integers(0, 400, len(r))
         assert np.array_equal(g.unique_flat(r, c), np.unique(r * g.cols + c))
+
+
+def test_instance_stats_are_bincount_and_find_objects_on_a_rendered_panorama():
+    from scipy import ndimage
+
+    from sysnav.sim.generator import generate_world
+    from sysnav.sim.sim_detector import box_slices, instance_stats
+    from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
+    from sysnav.sim.truth import body_traversability
+    from sysnav.embodiments import get_embodiment
+    from sysnav.types import Pose
+
+    world = generate_world("apartment", 3, 6)
+    scene = WorldScene(world)
+    sim = Simulator(scene, "wheeled", SimConfig())
+    n = len(scene.mesh.tags)
+    trav = body_traversability(world, get_embodiment("wheeled"))
+    rr, cc = np.nonzero(trav.free & (trav.clearance > 0.6))
+    for k in np.linspace(0, len(rr) - 1, 3).astype(int):
+        xy = trav.grid.to_world(rr[k], cc[k])
+        pano = sim.reset(Pose(float(xy[0]), float(xy[1]), 0.0, 0.0)).panorama
+        counts, dsum, boxes = instance_stats(pano.instance, pano.depth, n)
+        shifted = pano.instance.ravel() + 1
+        assert np.array_equal(counts, np.bincount(shifted, minlength=n + 1)[1:])
+        assert np.array_equal(dsum, np.bincount(shifted, weights=pano.depth.ravel(),
+                                                minlength=n + 1)[1:])
+        found = ndimage.find_objects(pano.instance + 1, max_label=n)
+        assert counts.sum() > 0
+        for tag in range(n):
+            assert (found[tag] is None) == (counts[tag] == 0)
+            if found[tag] is not None:
+                assert box_slices(boxes, tag) == found[tag]

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -61,6 +62,43 @@ def _full_index(index: np.ndarray, scale: float, limit: int) -> np.ndarray:
     out = np.unique(np.floor(np.concatenate(
         [index * scale + k for k in np.arange(np.ceil(scale))])).astype(np.int64))
     return out[(out >= 0) & (out < limit)]
+
+
+
+@numba.njit(cache=True)
+def instance_stats(instance: np.ndarray, depth: np.ndarray, n: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per instance id below ``n``, in one pass over the image: its pixel count, the sum of
+    its pixels' depths (float64, added in pixel order, as ``np.bincount`` adds its weights)
+    and its bounding box as first row, row past the last, first column, column past the
+    last (all -1 where it shows nowhere), as ``ndimage.find_objects`` gives them."""
+    h, w = instance.shape
+    counts = np.zeros(n, np.int64)
+    dsum = np.zeros(n, np.float64)
+    boxes = np.full((n, 4), -1, np.int64)
+    for r in range(h):
+        for c in range(w):
+            k = instance[r, c]
+            if k < 0 or k >= n:
+                continue
+            counts[k] += 1
+            dsum[k] += np.float64(depth[r, c])
+            if boxes[k, 0] < 0:
+                boxes[k, 0] = r
+                boxes[k, 2] = c
+                boxes[k, 3] = c + 1
+            boxes[k, 1] = r + 1
+            if c < boxes[k, 2]:
+                boxes[k, 2] = c
+            if c + 1 > boxes[k, 3]:
+                boxes[k, 3] = c + 1
+    return counts, dsum, boxes
+
+
+def box_slices(boxes: np.ndarray, tag: int) -> tuple[slice, slice]:
+    """An instance's box from ``instance_stats`` as the slices ``find_objects`` gives."""
+    r0, r1, c0, c1 = (int(v) for v in boxes[tag])
+    return slice(r0, r1), slice(c0, c1)
 
 
 class SimDetector:
@@ -127,14 +165,15 @@ class SimDetector:
         return out if out.any() else mask
 
     def full_pixels(self, tags: np.ndarray, counts: np.ndarray, instance: np.ndarray,
-                    full: FullImage, boxes: list | None = None) -> np.ndarray:
+                    full: FullImage, boxes: np.ndarray | None = None) -> np.ndarray:
         """Each instance's pixel count in the camera's full image, which the pixel rule
         reads: the working count scaled by the area ratio where that is well past
         ``min_pixels`` (the rule no longer cares), else counted in a full-resolution crop
         of the instance's box, grown by a working pixel all round. An instance with no
         working pixel is not looked for: it lies between the working pixels' centres, under
         a working pixel across (for the Theta Z1's stream, a few of its pixels). ``boxes``:
-        the instances' boxes in the working image, when the caller has found them."""
+        the instances' boxes in the working image (``instance_stats``), when the caller has
+        found them."""
         h, w = instance.shape
         scale = full.width / w
         out = counts * scale * scale
@@ -142,10 +181,10 @@ class SimDetector:
         if not len(small):
             return out
         if boxes is None:
-            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
+            boxes = instance_stats(instance, np.zeros(instance.shape, np.float32), self._n)[2]
         for i in small:
             tag = int(tags[i])
-            rows, cols = boxes[tag]
+            rows, cols = box_slices(boxes, tag)
             r = np.arange(max(rows.start - 1, 0), min(rows.stop + 1, h))
             if cols.stop - cols.start > w // 2:
                 # Across the seam: the columns it covers, not the box around the turn.
@@ -168,33 +207,25 @@ class SimDetector:
             raise ValueError("the simulated detector needs the instance channel and depth")
         nz = self.noise
         wanted = {category(p) for p in prompts}
-        # Bin 0 collects the pixels that show nothing (instance -1); the other bins add up
-        # in pixel order as they would without them.
-        shifted = instance.ravel() + 1
-        counts = np.bincount(shifted, minlength=self._n + 1)[1:]
+        counts, dsum, boxes = instance_stats(instance, depth, self._n)
         self._in_view |= counts > 0
-        dsum = np.bincount(shifted, weights=depth.ravel(), minlength=self._n + 1)[1:]
         tags = np.flatnonzero(counts)
         cats = self._category[tags]
         keep = np.array([c in wanted and c != "" for c in cats], dtype=bool)
         tags = tags[keep]
         dist = dsum[tags] / counts[tags]
         pixels = counts[tags]
-        # Each instance's pixels are looked at inside its bounding box only: one pass over
-        # the image finds every box, for the full image's crops and for the masks.
-        boxes = None
+        # Each instance's pixels are looked at inside its bounding box only, for the full
+        # image's crops and for the masks.
         if full is not None and len(tags):
-            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
             pixels = self.full_pixels(tags, pixels.astype(float), instance, full, boxes)
         p = self.p_detect(dist, self._size[tags], pixels)
         hit = self.rng.random(len(tags)) < p
         dets: list[Detection] = []
-        if boxes is None and hit.any():
-            boxes = ndimage.find_objects(instance + 1, max_label=self._n)
         for tag, d, ok in zip(tags, dist, hit):
             if not ok:
                 continue
-            box = boxes[tag]
+            box = box_slices(boxes, int(tag))
             mask = np.zeros(instance.shape, dtype=bool)
             mask[box] = self._partial(instance[box] == tag, box[0].start, box[1].start)
             cat = str(self._category[tag])
