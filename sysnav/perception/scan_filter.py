@@ -82,28 +82,29 @@ def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
             for t in range(m):
                 heap_r[t] = sr[near_j[t]]
             h = m
-        for t in range(m if m > k else 0):
-            d, rv = near_d[t], sr[near_j[t]]
-            if h < k:
-                p = h
-                h += 1
-                while p > 0 and heap_d[(p - 1) >> 1] < d:
-                    heap_d[p], heap_r[p] = heap_d[(p - 1) >> 1], heap_r[(p - 1) >> 1]
-                    p = (p - 1) >> 1
-                heap_d[p], heap_r[p] = d, rv
-            elif d < heap_d[0]:
-                p = 0
-                while True:
-                    c = 2 * p + 1
-                    if c >= k:
-                        break
-                    if c + 1 < k and heap_d[c + 1] > heap_d[c]:
-                        c += 1
-                    if heap_d[c] <= d:
-                        break
-                    heap_d[p], heap_r[p] = heap_d[c], heap_r[c]
-                    p = c
-                heap_d[p], heap_r[p] = d, rv
+        else:
+            for t in range(m):
+                d, rv = near_d[t], sr[near_j[t]]
+                if h < k:
+                    p = h
+                    h += 1
+                    while p > 0 and heap_d[(p - 1) >> 1] < d:
+                        heap_d[p], heap_r[p] = heap_d[(p - 1) >> 1], heap_r[(p - 1) >> 1]
+                        p = (p - 1) >> 1
+                    heap_d[p], heap_r[p] = d, rv
+                elif d < heap_d[0]:
+                    p = 0
+                    while True:
+                        c = 2 * p + 1
+                        if c >= k:
+                            break
+                        if c + 1 < k and heap_d[c + 1] > heap_d[c]:
+                            c += 1
+                        if heap_d[c] <= d:
+                            break
+                        heap_d[p], heap_r[p] = heap_d[c], heap_r[c]
+                        p = c
+                    heap_d[p], heap_r[p] = d, rv
         # The lower median of their ranges within the gate, by insertion.
         cnt = 0
         for a in range(h):

@@ -64,7 +64,6 @@ def _full_index(index: np.ndarray, scale: float, limit: int) -> np.ndarray:
     return out[(out >= 0) & (out < limit)]
 
 
-
 @numba.njit(cache=True)
 def instance_stats(instance: np.ndarray, depth: np.ndarray, n: int
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
