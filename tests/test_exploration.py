@@ -276,3 +276,26 @@ def test_a_frontier_of_a_few_cells_is_still_a_way_on():
     everywhere = lambda xy: np.ones(len(xy), dtype=bool)  # noqa: E731
     assert nearest_frontier(grid, free, known, occ, np.array([1.0, 2.0]), 0.1,
                             everywhere) is None
+
+
+def test_the_unexplored_opens_at_a_doorway_not_at_the_shadow_behind_a_desk():
+    """A mapped room with a door onto unknown space at its far end and, near the robot, a
+    desk whose back was never seen: the nearest frontier is the desk's shadow, the place
+    where the unexplored begins is the doorway."""
+    from sysnav.agents.rooms import nearest_frontier, open_frontier
+
+    grid, free, occ = _room(8.0, 4.0, margin=3.0)
+    door = _cells(grid, 7.95, 8.2, 1.5, 2.5)
+    occ = occ & ~door
+    free = free | door
+    desk = _cells(grid, 2.0, 2.6, 1.0, 1.6)
+    shadow = _cells(grid, 2.0, 2.6, 1.6, 2.0)
+    occ = occ | desk
+    free = free & ~desk & ~shadow
+    known = (free | occ) & ~shadow
+    never = lambda xy: np.zeros(len(xy), dtype=bool)  # noqa: E731
+    robot = np.array([1.0, 2.6])
+    near = nearest_frontier(grid, free, known, occ, robot, 0.1, never)
+    assert near is not None and near[0] < 3.0
+    far = open_frontier(grid, free, known, occ, robot, 0.1, never)
+    assert far is not None and far[0] > 7.8 and abs(far[1] - 2.0) < 0.6

@@ -11,7 +11,7 @@ import pytest
 from sysnav.eval.oracle import OracleReasoner
 from sysnav.reasoning.colour import dominant_colour
 from sysnav.reasoning.prior import PriorReasoner
-from sysnav.reasoning.protocol import ObjectInfo, RoomInfo
+from sysnav.reasoning.protocol import UNEXPLORED, UNEXPLORED_NOTE, ObjectInfo, RoomInfo
 from sysnav.reasoning.relations import relation_holds
 from sysnav.reasoning.vlm import VLMConfig, VLMReasoner
 from sysnav.sim.mesh import COLOUR_RGB
@@ -284,3 +284,18 @@ def test_a_room_constraint_is_met_by_that_room_type_alone(prior):
     assert home.room_match("bedroom", "lounge") < 0.75
     building = PriorReasoner(prior.encoder, rooms="building")
     assert building.room_match("restroom", "bathroom") == 1.0
+
+
+def test_the_vlm_is_told_what_the_unexplored_room_stands_for(fake, prior, monkeypatch):
+    """A question that offers the unexplored part of the building says what that room is;
+    one between rooms of the graph does not."""
+    vlm = _vlm(fake, prior, monkeypatch)
+    goal = Goal("microwave", [], "microwave")
+    a, b = _rooms()
+    vlm.reset(goal)
+    beyond = RoomInfo(UNEXPLORED, distance=6.0, centroid=(6.0, 0.0))
+    assert vlm.early_stop(a, beyond, goal).switch is True
+    vlm.room_query([a, b, beyond], goal)
+    vlm.early_stop(a, b, goal)
+    texts = [r["messages"][1]["content"][0]["text"] for r in fake.requests]
+    assert [UNEXPLORED_NOTE in t for t in texts] == [True, True, False]

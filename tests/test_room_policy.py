@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from sysnav.planning.room_policy import RoomPolicy, RoomPolicyConfig
-from sysnav.reasoning.protocol import EarlyStop, ObjectInfo, RoomChoice, RoomInfo
+from sysnav.reasoning.protocol import UNEXPLORED, EarlyStop, ObjectInfo, RoomChoice, RoomInfo
 from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph
 from sysnav.types import Goal
 
@@ -246,3 +246,60 @@ def test_a_room_left_halfway_is_told_of_as_half_searched():
     _see(g, "a", "bed")
     policy.on_news(g, [], robot)
     assert reasoner.asked[-1] == ("c", "a") and reasoner.news[-1]["covered_fraction"] == 0.6
+
+
+def test_with_no_room_unseen_the_unexplored_stands_for_one():
+    """Once every uncovered room shows something, a room that shows something new is
+    weighed against the unexplored part of the building (a room with nothing seen in it
+    where the map opens onto unknown space), a switch makes the unexplored current, and the
+    room query offers it beside the rooms; with nothing left unexplored nothing changes."""
+    g = _graph()
+    for rid in ("b", "c"):
+        _see(g, rid, "sofa")
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL)
+    opening = np.array([9.0, 4.0])
+    policy.beyond = lambda robot: opening
+    policy.current = "a"
+    assert not policy.on_news(g, [], np.zeros(2))
+    assert reasoner.asked == [("a", "b"), ("a", "c")], "nothing in a yet: no news of it"
+    reasoner.switch = True
+    _see(g, "a", "bed")
+    assert policy.on_news(g, [], np.zeros(2))
+    assert reasoner.asked[-1] == ("a", UNEXPLORED) and policy.current == UNEXPLORED
+    told = reasoner.news[-1]
+    assert told["objects"] == {} and told["distance_m"] == round(float(np.hypot(9, 4)), 1)
+    reasoner.pick = UNEXPLORED
+    assert policy.choose_next(g, np.zeros(2)) == UNEXPLORED
+    assert reasoner.queried[-1] == ["a", "b", "c", UNEXPLORED]
+    policy.beyond = lambda robot: None
+    reasoner.pick = "b"
+    assert policy.choose_next(g, np.zeros(2)) == "b"
+    assert reasoner.queried[-1] == ["a", "b", "c"]
+    from sysnav.agents.config import SysNavConfig
+
+    cfg = SysNavConfig().with_overrides(["room_policy.unexplored=false"]).room_policy
+    off = RoomPolicy(reasoner, GOAL, cfg)
+    off.beyond = lambda robot: opening
+    assert off.choose_next(g, np.zeros(2)) == "b"
+    assert reasoner.queried[-1] == ["a", "b", "c"], "switched off, it is never offered"
+
+
+def test_heading_into_the_unexplored_the_robot_turns_into_a_room_unless_told_to_go_on():
+    """While the unexplored is current, a room that shows something new is put as the room
+    to search against going on: kept when the reasoner would stay, passed by when it would
+    switch; each room once per news, within ``max_early_stop``."""
+    g = _graph()
+    _see(g, "b", "sink")
+    staying = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(staying, GOAL)
+    policy.beyond = lambda robot: np.array([5.0, 0.0])
+    policy.current = UNEXPLORED
+    assert policy.on_news(g, ["b"], np.zeros(2)) and policy.current == "b"
+    assert staying.asked == [("b", UNEXPLORED)]
+    going = ScriptedReasoner(switch=True)
+    on = RoomPolicy(going, GOAL)
+    on.beyond = lambda robot: np.array([5.0, 0.0])
+    on.current = UNEXPLORED
+    assert not on.on_news(g, ["b"], np.zeros(2)) and on.current == UNEXPLORED
+    assert not on.on_news(g, ["b"], np.zeros(2)) and going.asked == [("b", UNEXPLORED)]

@@ -3,7 +3,9 @@
 Rooms are typed only when a room constraint asks (``RoomTyping``); the room policy decides which
 room to explore (early stop, room query) and the in-room explorer hands out the next
 coverage viewpoint inside it; a room not entered yet is entered at its most open cell near
-its centroid; when no room has anything left, the nearest frontier.
+its centroid; when the policy sends the robot into the unexplored (``UNEXPLORED``), the
+nearest place the map opens onto unknown space; when no room has anything left, the nearest
+frontier.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from sysnav.agents.protocol import Phase
 from sysnav.grid import GridSpec
 from sysnav.planning.exploration import InRoomExplorer, goal_cover
 from sysnav.planning.room_policy import RoomPolicy
-from sysnav.reasoning.protocol import ObjectInfo
+from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
 from sysnav.scene.graph import ObjectNode, RoomNode
 from sysnav.types import Observation
@@ -27,6 +29,11 @@ from sysnav.vocabulary import SUPPORTS
 
 # How far round a support's footprint its surface counts as the support's (metres).
 SUPPORT_REACH = 0.4
+# The unexplored opens where at least this share of the square of side ``OPEN_SIDE`` round a
+# frontier cell is unknown: a doorway onto an unseen room, a corridor's unseen end, not the
+# shadow behind a desk.
+OPEN_SHARE = 0.4
+OPEN_SIDE = 2.0
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -59,6 +66,19 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     return xy[far][int(np.argmin(d[far]))]
 
 
+def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied: np.ndarray,
+                  here: np.ndarray, radius: float,
+                  rejected: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
+    """``nearest_frontier`` among the frontier cells that open onto unknown space
+    (``OPEN_SHARE`` of the ``OPEN_SIDE`` square round them unknown): where the unexplored
+    part of the building begins."""
+    side = max(3, int(round(OPEN_SIDE / grid.resolution)) | 1)
+    unknown = ndimage.uniform_filter((~known).astype(np.float32), size=side, mode="constant",
+                                     cval=1.0)
+    return nearest_frontier(grid, free & (unknown >= OPEN_SHARE), known, occupied, here,
+                            radius, rejected)
+
+
 class RoomExploration:
     name = "rooms"
 
@@ -72,6 +92,7 @@ class RoomExploration:
                                        np.random.default_rng(parts.seed))
         self.policy = RoomPolicy(parts.reasoner, parts.goal, cfg.room_policy)
         self.policy.coverage = self.coverage
+        self.policy.beyond = self._beyond
         self.seen = np.zeros(0, dtype=np.int64)
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
@@ -130,7 +151,8 @@ class RoomExploration:
         self.policy.glimpses = self._glimpses_by_room()
         builder = self.parts.builder
         g = builder.graph
-        if self.policy.current is None or self.policy.current not in g.rooms:
+        if self.policy.current != UNEXPLORED and (self.policy.current is None or
+                                                  self.policy.current not in g.rooms):
             self.policy.current = builder.room_at(here)
         if self.policy.current in g.rooms and g.rooms[self.policy.current].state == \
                 "unvisited":
@@ -164,6 +186,16 @@ class RoomExploration:
         g = builder.graph
         covered = np.zeros(occ.grid.shape, dtype=bool)
         covered.flat[self.seen[(self.seen >= 0) & (self.seen < covered.size)]] = True
+        if self.policy.current == UNEXPLORED:
+            ahead = self._beyond(here)
+            if ahead is not None:
+                self._purpose = Phase.EXPLORE
+                return ahead
+            parts.event(t, "nothing left unexplored")
+            self.policy.current = builder.room_at(here)
+            if self.policy.current is None and \
+                    self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:])):
+                parts.event(t, f"room query: go to {self.policy.current}")
         for _ in range(len(g.rooms) + 1):
             rid = self.policy.current
             if rid is None or rid not in g.rooms:
@@ -189,6 +221,10 @@ class RoomExploration:
                 break
             parts.event(t, f"room query: go to {nxt}")
         self._purpose = Phase.EXPLORE
+        if self.policy.current == UNEXPLORED:
+            ahead = self._beyond(here)
+            if ahead is not None:
+                return ahead
         return self._frontier(here)
 
     def _supports(self, rid: str, grid: GridSpec) -> np.ndarray | None:
@@ -229,6 +265,14 @@ class RoomExploration:
         xy = occ.grid.to_world(rr, cc)
         score = np.linalg.norm(xy - np.asarray(room.centroid), axis=1) - clearance[rr, cc]
         return xy[int(np.argmin(score))]
+
+    def _beyond(self, here: np.ndarray) -> np.ndarray | None:
+        """Where the map opens onto unknown space nearest the robot (``open_frontier``)."""
+        occ = self.parts.perception.map
+        if occ.grid is None:
+            return None
+        return open_frontier(occ.grid, occ.free(), occ.known(), occ.occupied(), here,
+                             self.parts.body.radius, self.explorer.near_rejected)
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
         """Frontier fallback (``nearest_frontier``), other than where the base autonomy

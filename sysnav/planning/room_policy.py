@@ -9,6 +9,13 @@ three quarters), the reasoner told that share: a large classroom covered desk by
 printer was, halfway through, a poorer bet than the unseen office next door.
 Room-query mode: when room i is covered without the target, the reasoner picks among the
 uncovered rooms. The contexts are built from the scene graph only.
+
+Where no room is unseen, the unexplored part of the building stands for one (``UNEXPLORED``:
+a room with nothing seen in it, at the nearest edge of the map that opens onto unknown
+space): a building's rooms appear only as the robot comes near them, so once the rooms
+round the start all show something, a poor one among them (a restroom, for a microwave)
+was otherwise weighed only against the others, and the robot covered them one by one
+while the pantry lay unseen down the corridor.
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysnav.planning.contexts import room_info
-from sysnav.reasoning.protocol import ObjectInfo, Reasoner, RoomInfo
+from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo, Reasoner, RoomInfo
 from sysnav.scene.graph import RoomNode, SceneGraph
 from sysnav.types import Goal
 
@@ -37,6 +44,9 @@ class RoomPolicyConfig:
     # it became current (``RoomPolicy.searched``) passes each of these, whatever it shows: a
     # room searched halfway without the target is a poorer bet than it looked on entry.
     coverage_milestones: tuple[float, ...] = (0.5, 0.75)
+    # Where no room is unseen, the unexplored part of the building stands for one
+    # (``UNEXPLORED``). Off: 949c0f7's policy, which weighed the rooms of the graph alone.
+    unexplored: bool = True
 
 
 class RoomPolicy:
@@ -58,6 +68,9 @@ class RoomPolicy:
         self._entry: dict[str, float] = {}
         # A room's covered share (set by the mid level that tracks coverage).
         self.coverage: Callable[[str], float] | None = None
+        # Where the map opens onto unknown space nearest the robot (set by the mid level;
+        # None when nothing is left unexplored).
+        self.beyond: Callable[[np.ndarray], np.ndarray | None] | None = None
 
     def _info(self, graph: SceneGraph, room: RoomNode, robot: np.ndarray) -> RoomInfo:
         """The room as the reasoner is told of it; a room that has been the current one
@@ -67,6 +80,17 @@ class RoomPolicy:
         searched = self.searched(room.id) if room.id in self._entry or \
             room.id == self.current else None
         return room_info(graph, room, robot, self.glimpses.get(room.id), searched)
+
+    def _unexplored(self, robot: np.ndarray) -> RoomInfo | None:
+        """The unexplored part of the building as a room with nothing seen in it, at the
+        nearest place the map opens onto unknown space (None when there is none)."""
+        if not self.config.unexplored or self.beyond is None:
+            return None
+        at = self.beyond(robot)
+        if at is None:
+            return None
+        return RoomInfo(UNEXPLORED, distance=float(np.linalg.norm(np.asarray(at) - robot)),
+                        centroid=(float(at[0]), float(at[1])))
 
     def searched(self, rid: str) -> float | None:
         """The share of the room covered since it first became the current room, of what
@@ -88,7 +112,11 @@ class RoomPolicy:
         be about nothing), and again when new categories turn up there, up to
         ``max_early_stop`` times; rooms that appeared at this update (``new_rooms``) are
         asked about first."""
-        if not self.config.early_stop or self.current not in graph.rooms:
+        if not self.config.early_stop:
+            return False
+        if self.current == UNEXPLORED:
+            return self._from_the_unexplored(graph, new_rooms, robot)
+        if self.current not in graph.rooms:
             return False
         cur = graph.rooms[self.current]
         order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
@@ -133,24 +161,58 @@ class RoomPolicy:
         # Against a room mostly covered already the question is about nothing.
         fresh = [r for r in others if self.coverage is None or
                  self.coverage(r.id) < self.config.coverage_milestones[0]]
+        beyond = self._unexplored(robot) if not unseen else None
         if news and unseen:
             pool = unseen
+        elif beyond is not None:
+            pool = []
         elif staged:
             pool = [r for r in unseen if r in fresh] or fresh
         else:
             pool = []
-        if not pool:
+        if not pool and beyond is None:
             return False
         if news:
             self._asked_unseen[self.current] = asked + [cats]
         self._milestones[self.current] = max(stage, self._milestones.get(self.current, 0))
-        room = min(pool, key=lambda r: (float(np.linalg.norm(np.asarray(r.centroid) - robot)),
-                                        r.id))
-        verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
-                                           self._info(graph, room, robot), self.goal)
+        if pool:
+            room = min(pool, key=lambda r: (float(np.linalg.norm(np.asarray(r.centroid) -
+                                                                 robot)), r.id))
+            there = self._info(graph, room, robot)
+        else:
+            there = beyond
+        verdict = self.reasoner.early_stop(self._info(graph, cur, robot), there, self.goal)
         if verdict.switch:
-            self.current = room.id
+            self.current = there.id
         return verdict.switch
+
+    def _from_the_unexplored(self, graph: SceneGraph, new_rooms: list[str],
+                             robot: np.ndarray) -> bool:
+        """While the robot heads into the unexplored, a room that shows something new (once
+        each, up to ``max_early_stop`` times) is put to the reasoner as the room to search,
+        the unexplored as the room to switch to: the robot turns into the room unless the
+        reasoner would rather go on. A room first seen through its doorway shows a thing or
+        two, which read a little poorer than a room unseen, and asked the other way round
+        the robot drove past every room of a building without searching one."""
+        cur = self._unexplored(robot)
+        if cur is None:
+            return False
+        order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
+        for rid in order:
+            room = graph.rooms.get(rid)
+            asked = self._asked.get(rid, [])
+            if room is None or room.state == "covered" or \
+                    len(asked) >= self.config.max_early_stop:
+                continue
+            cats = self._seen(graph, rid)
+            if not cats or (asked and asked[-1] == cats):
+                continue
+            self._asked[rid] = asked + [cats]
+            verdict = self.reasoner.early_stop(self._info(graph, room, robot), cur, self.goal)
+            if not verdict.switch:
+                self.current = rid
+                return True
+        return False
 
     def _stage(self, rid: str) -> int:
         """How many coverage milestones the room has passed (by ``searched``)."""
@@ -164,14 +226,21 @@ class RoomPolicy:
 
     def choose_next(self, graph: SceneGraph, robot: np.ndarray,
                     trajectory: np.ndarray | None = None) -> str | None:
-        """Room query over the uncovered rooms (None when every room is covered)."""
+        """Room query over the uncovered rooms and, when no room is unseen, the unexplored
+        (None when every room is covered)."""
         cands = [r for r in graph.rooms.values() if r.state != "covered"]
         if not cands:
             return None
-        if len(cands) == 1:
+        infos = [self._info(graph, r, robot) for r in cands]
+        beyond = self._unexplored(robot) if all(self._seen(graph, r.id) for r in cands) \
+            else None
+        if beyond is not None:
+            infos.append(beyond)
+        if len(infos) == 1:
             self.current = cands[0].id
             return self.current
-        choice = self.reasoner.room_query([self._info(graph, r, robot) for r in cands],
-                                          self.goal, trajectory)
-        self.current = choice.room_id if choice.room_id in graph.rooms else cands[0].id
+        choice = self.reasoner.room_query(infos, self.goal, trajectory)
+        known = choice.room_id in graph.rooms or (beyond is not None and
+                                                  choice.room_id == UNEXPLORED)
+        self.current = choice.room_id if known else cands[0].id
         return self.current

@@ -16,6 +16,14 @@ import numpy as np
 from sysnav.types import Goal
 
 
+# The id of the room that stands for the part of the building not mapped yet: nothing seen
+# in it, at the nearest place the map opens onto unknown space.
+UNEXPLORED = "unexplored"
+
+UNEXPLORED_NOTE = (f" A room with id {UNEXPLORED!r} stands for the part of the building not "
+                   f"mapped yet, beginning at the given distance: nothing is known of it.")
+
+
 @dataclass
 class ObjectInfo:
     id: str

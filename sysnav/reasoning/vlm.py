@@ -28,9 +28,10 @@ import numpy as np
 
 from sysnav.jpeg import encode_jpeg
 from sysnav.reasoning.prior import PriorReasoner
-from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, DecisionRecord, EarlyStop,
-                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
-                                       RoomType, attribute_question, early_stop_question,
+from sysnav.reasoning.protocol import (UNEXPLORED, UNEXPLORED_NOTE, AttributeValue,
+                                       DecisionLog, DecisionRecord, EarlyStop, ObjectInfo,
+                                       RelationVerdict, RoomChoice, RoomInfo, RoomType,
+                                       attribute_question, early_stop_question,
                                        relation_question, room_category_question,
                                        room_query_question)
 from sysnav.vocabulary import COLOURS
@@ -292,7 +293,8 @@ class VLMReasoner:
             f"The robot is exploring room {current.id} and has just found room {new.id}. "
             f"Should it stop exploring the current room and switch to the new one to find the "
             f"goal sooner? A room's covered_fraction is the share of it searched so far "
-            f"without finding the goal.",
+            f"without finding the goal." + (UNEXPLORED_NOTE if UNEXPLORED in (current.id, new.id)
+                                            else ""),
             {"goal": goal.text, "current_room": current.summary(), "new_room": new.summary()},
             {"switch": (bool, None), "reason": (str, None)},
             [im for im in (current.image, new.image) if im is not None],
@@ -306,7 +308,8 @@ class VLMReasoner:
         return self._decide(
             "room_query", room_query_question(candidates, goal),
             "The current room is covered and the goal was not found. Which uncovered room is "
-            "most likely to hold the goal? Weigh distance too.",
+            "most likely to hold the goal? Weigh distance too." +
+            (UNEXPLORED_NOTE if UNEXPLORED in ids else ""),
             {"goal": goal.text, "candidates": [r.summary() for r in candidates],
              "recent_trajectory_xy": traj},
             {"room_id": (str, ids), "reason": (str, None)},
