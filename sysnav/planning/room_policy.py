@@ -20,7 +20,7 @@ while the pantry lay unseen down the corridor.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,8 +119,19 @@ class RoomPolicy:
         if self.current not in graph.rooms:
             return False
         cur = graph.rooms[self.current]
-        order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
-        for rid in order:
+        for room in self._with_news(graph, new_rooms):
+            verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
+                                               self._info(graph, room, robot), self.goal)
+            if verdict.switch:
+                self.current = room.id
+                return True
+        return self._against_the_unseen(graph, robot)
+
+    def _with_news(self, graph: SceneGraph, new_rooms: list[str]) -> Iterator[RoomNode]:
+        """The uncovered rooms other than the current one that show something new since
+        they were last put to the reasoner (within ``max_early_stop``), those new at this
+        update first; each is counted as asked about as it is handed out."""
+        for rid in dict.fromkeys(list(new_rooms) + sorted(graph.rooms)):
             room = graph.rooms.get(rid)
             asked = self._asked.get(rid, [])
             if room is None or room.state == "covered" or rid == self.current or \
@@ -130,12 +141,7 @@ class RoomPolicy:
             if not cats or (asked and asked[-1] == cats):
                 continue
             self._asked[rid] = asked + [cats]
-            verdict = self.reasoner.early_stop(self._info(graph, cur, robot),
-                                               self._info(graph, room, robot), self.goal)
-            if verdict.switch:
-                self.current = rid
-                return True
-        return self._against_the_unseen(graph, robot)
+            yield room
 
     def _against_the_unseen(self, graph: SceneGraph, robot: np.ndarray) -> bool:
         """Early stop against the nearest room nothing has been seen in yet, asked when
@@ -197,20 +203,10 @@ class RoomPolicy:
         cur = self._unexplored(robot)
         if cur is None:
             return False
-        order = list(dict.fromkeys(list(new_rooms) + sorted(graph.rooms)))
-        for rid in order:
-            room = graph.rooms.get(rid)
-            asked = self._asked.get(rid, [])
-            if room is None or room.state == "covered" or \
-                    len(asked) >= self.config.max_early_stop:
-                continue
-            cats = self._seen(graph, rid)
-            if not cats or (asked and asked[-1] == cats):
-                continue
-            self._asked[rid] = asked + [cats]
+        for room in self._with_news(graph, new_rooms):
             verdict = self.reasoner.early_stop(self._info(graph, room, robot), cur, self.goal)
             if not verdict.switch:
-                self.current = rid
+                self.current = room.id
                 return True
         return False
 
