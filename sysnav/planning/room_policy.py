@@ -144,10 +144,12 @@ class RoomPolicy:
             yield room
 
     def _against_the_unseen(self, graph: SceneGraph, robot: np.ndarray) -> bool:
-        """Early stop against the nearest room nothing has been seen in yet, asked when
+        """Early stop against the nearest room nothing has been seen in yet (where there is
+        none, against the unexplored part of the building, ``_unexplored``), asked when
         what the current room shows changes (``max_early_stop`` times a room), and when the
         share of it searched passes a milestone while it holds no candidate (against the
-        nearest room not half covered when every room shows something). Only rooms with
+        nearest room not half covered when every room shows something and nothing is left
+        unexplored). Only rooms with
         something seen in them were put to the reasoner before, so a room that read as a
         poor place for the goal on entry was still covered in full whenever the rest of the
         building was unseen."""
