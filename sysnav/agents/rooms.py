@@ -187,9 +187,8 @@ class RoomExploration:
         covered = np.zeros(occ.grid.shape, dtype=bool)
         covered.flat[self.seen[(self.seen >= 0) & (self.seen < covered.size)]] = True
         if self.policy.current == UNEXPLORED:
-            ahead = self._beyond(here)
+            ahead = self._into_unexplored(here)
             if ahead is not None:
-                self._purpose = Phase.EXPLORE
                 return ahead
             parts.event(t, "nothing left unexplored")
             self.policy.current = builder.room_at(here)
@@ -220,12 +219,9 @@ class RoomExploration:
             if nxt is None:
                 break
             parts.event(t, f"room query: go to {nxt}")
+        ahead = self._into_unexplored(here) if self.policy.current == UNEXPLORED else None
         self._purpose = Phase.EXPLORE
-        if self.policy.current == UNEXPLORED:
-            ahead = self._beyond(here)
-            if ahead is not None:
-                return ahead
-        return self._frontier(here)
+        return ahead if ahead is not None else self._frontier(here)
 
     def _supports(self, rid: str, grid: GridSpec) -> np.ndarray | None:
         """For a small goal, the cells within ``SUPPORT_REACH`` of the tables, counters,
@@ -265,6 +261,11 @@ class RoomExploration:
         xy = occ.grid.to_world(rr, cc)
         score = np.linalg.norm(xy - np.asarray(room.centroid), axis=1) - clearance[rr, cc]
         return xy[int(np.argmin(score))]
+
+    def _into_unexplored(self, here: np.ndarray) -> np.ndarray | None:
+        """The next waypoint into the unexplored (``_beyond``), walked as exploration."""
+        self._purpose = Phase.EXPLORE
+        return self._beyond(here)
 
     def _beyond(self, here: np.ndarray) -> np.ndarray | None:
         """Where the map opens onto unknown space nearest the robot (``open_frontier``)."""
