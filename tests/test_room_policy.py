@@ -285,6 +285,14 @@ def test_with_no_room_unseen_the_unexplored_stands_for_one():
     assert reasoner.queried[-1] == ["a", "b", "c"], "switched off, it is never offered"
 
 
+def _into_the_unexplored(reasoner: ScriptedReasoner) -> RoomPolicy:
+    """A policy heading into the unexplored, which opens 5 m away."""
+    policy = RoomPolicy(reasoner, GOAL)
+    policy.beyond = lambda robot: np.array([5.0, 0.0])
+    policy.current = UNEXPLORED
+    return policy
+
+
 def test_heading_into_the_unexplored_the_robot_turns_into_a_room_unless_told_to_go_on():
     """While the unexplored is current, a room that shows something new is put as the room
     to search against going on: kept when the reasoner would stay, passed by when it would
@@ -292,14 +300,44 @@ def test_heading_into_the_unexplored_the_robot_turns_into_a_room_unless_told_to_
     g = _graph()
     _see(g, "b", "sink")
     staying = ScriptedReasoner(switch=False)
-    policy = RoomPolicy(staying, GOAL)
-    policy.beyond = lambda robot: np.array([5.0, 0.0])
-    policy.current = UNEXPLORED
+    policy = _into_the_unexplored(staying)
     assert policy.on_news(g, ["b"], np.zeros(2)) and policy.current == "b"
     assert staying.asked == [("b", UNEXPLORED)]
     going = ScriptedReasoner(switch=True)
-    on = RoomPolicy(going, GOAL)
-    on.beyond = lambda robot: np.array([5.0, 0.0])
-    on.current = UNEXPLORED
+    on = _into_the_unexplored(going)
     assert not on.on_news(g, ["b"], np.zeros(2)) and on.current == UNEXPLORED
     assert not on.on_news(g, ["b"], np.zeros(2)) and going.asked == [("b", UNEXPLORED)]
+
+
+def test_a_verdict_against_the_unexplored_is_not_asked_again_the_other_way_round():
+    """A room just left for the unexplored is not put to the reasoner again as the robot
+    heads there, nor is a room just entered from the unexplored weighed against it again on
+    the same news: each was the same question the other way round, a second later."""
+    g = _graph()
+    for rid in ("b", "c"):
+        _see(g, rid, "sofa")
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL)
+    policy.beyond = lambda robot: np.array([9.0, 4.0])
+    policy.current = "a"
+    policy.on_news(g, [], np.zeros(2))
+    reasoner.switch = True
+    _see(g, "a", "bed")
+    assert policy.on_news(g, [], np.zeros(2)) and policy.current == UNEXPLORED
+    asked = len(reasoner.asked)
+    assert not policy.on_news(g, [], np.array([1.0, 0.0]))
+    assert len(reasoner.asked) == asked and policy.current == UNEXPLORED
+
+    g = _graph()
+    for rid in ("a", "c"):
+        g.rooms[rid].state = "covered"
+    _see(g, "b", "sink")
+    staying = ScriptedReasoner(switch=False)
+    entering = _into_the_unexplored(staying)
+    assert entering.on_news(g, ["b"], np.zeros(2)) and entering.current == "b"
+    assert staying.asked == [("b", UNEXPLORED)]
+    assert not entering.on_news(g, [], np.array([1.0, 0.0]))
+    assert staying.asked == [("b", UNEXPLORED)], "b was just chosen over the unexplored"
+    _see(g, "b", "towel")
+    entering.on_news(g, [], np.array([1.0, 0.0]))
+    assert staying.asked == [("b", UNEXPLORED)], "within max_early_stop"

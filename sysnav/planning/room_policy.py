@@ -192,6 +192,10 @@ class RoomPolicy:
         verdict = self.reasoner.early_stop(self._info(graph, cur, robot), there, self.goal)
         if verdict.switch:
             self.current = there.id
+            if there.id == UNEXPLORED:
+                # Heading there, the room just left would be put as the room to search
+                # against going on: the same question the other way round.
+                self._asked[cur.id] = self._asked.get(cur.id, []) + [cats]
         return verdict.switch
 
     def _from_the_unexplored(self, graph: SceneGraph, new_rooms: list[str],
@@ -209,6 +213,9 @@ class RoomPolicy:
             verdict = self.reasoner.early_stop(self._info(graph, room, robot), cur, self.goal)
             if not verdict.switch:
                 self.current = room.id
+                # Chosen over the unexplored: what it shows now is not news against it.
+                self._asked_unseen[room.id] = self._asked_unseen.get(room.id, []) + \
+                    [self._seen(graph, room.id)]
                 return True
         return False
 
