@@ -63,3 +63,26 @@ class GridSpec:
         rr, cc = np.divmod(local, w)
         return (rr + r0) * self.cols + (cc + c0)
 
+
+
+def clear_of(occupied: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolution: float,
+             reach: float) -> np.ndarray:
+    """Whether each cell (``rows``, ``cols``) is more than ``reach`` metres from every
+    occupied cell: ``distance_transform_edt(~occupied)[rows, cols] * resolution > reach``,
+    with the same float arithmetic, looked up only round the cells asked about rather than
+    over a whole building's map for a few hundred frontier cells."""
+    if not occupied.any():
+        from scipy import ndimage
+
+        return ndimage.distance_transform_edt(~occupied)[rows, cols] * resolution > reach
+    k = int(reach / resolution) + 1
+    dr, dc = np.mgrid[-k:k + 1, -k:k + 1]
+    near = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * resolution <= reach
+    clear = np.ones(len(rows), dtype=bool)
+    for r, c in zip(dr[near], dc[near]):
+        rr, cc = rows + r, cols + c
+        inside = (rr >= 0) & (rr < occupied.shape[0]) & (cc >= 0) & (cc < occupied.shape[1])
+        hit = np.zeros(len(rows), dtype=bool)
+        hit[inside] = occupied[rr[inside], cc[inside]]
+        clear &= ~hit
+    return clear

@@ -87,3 +87,48 @@ def test_instance_stats_are_bincount_and_find_objects_on_a_rendered_panorama():
             assert (found[tag] is None) == (counts[tag] == 0)
             if found[tag] is not None:
                 assert box_slices(boxes, tag) == found[tag]
+
+
+def _nearest_frontier_whole_map(grid, free, known, occupied, here, radius, rejected):
+    from scipy import ndimage
+
+    frontier = free & ndimage.binary_dilation(~known) & \
+        (ndimage.distance_transform_edt(~occupied) * grid.resolution > radius + 0.1)
+    rr, cc = np.nonzero(frontier)
+    if not len(rr):
+        return None
+    xy = grid.to_world(rr, cc)
+    d = np.linalg.norm(xy - here, axis=1)
+    far = (d > 1.0) & ~rejected(xy)
+    if not far.any():
+        return None
+    return xy[far][int(np.argmin(d[far]))]
+
+
+def test_clearance_at_a_few_cells_is_the_whole_maps_distance_transform_bit_for_bit():
+    from scipy import ndimage
+
+    from sysnav.agents.rooms import nearest_frontier
+    from sysnav.grid import clear_of
+
+    rng = np.random.default_rng(3)
+    for t in range(40):
+        shape = (int(rng.integers(10, 160)), int(rng.integers(10, 160)))
+        occupied = rng.random(shape) < rng.uniform(0.0, 0.15) if t else np.zeros(shape, bool)
+        rr, cc = np.nonzero(rng.random(shape) < 0.3)
+        for reach in (0.3, 0.4, 0.45, 0.55):
+            want = ndimage.distance_transform_edt(~occupied)[rr, cc] * 0.05 > reach
+            assert np.array_equal(clear_of(occupied, rr, cc, 0.05, reach), want)
+        grid = GridSpec(float(rng.uniform(-5, 5)), float(rng.uniform(-5, 5)), 0.05, *shape)
+        known = ndimage.binary_opening(rng.random(shape) < 0.8)
+        free = known & ~occupied
+        here = grid.to_world(np.array([shape[0] // 2]), np.array([shape[1] // 2]))[0]
+        spots = grid.to_world(rng.integers(0, shape[0], 3), rng.integers(0, shape[1], 3))
+
+        def rejected(xy: np.ndarray) -> np.ndarray:
+            return np.linalg.norm(xy[:, None] - spots[None], axis=2).min(axis=1) <= 0.5
+
+        for radius in (0.2, 0.3):
+            a = nearest_frontier(grid, free, known, occupied, here, radius, rejected)
+            b = _nearest_frontier_whole_map(grid, free, known, occupied, here, radius, rejected)
+            assert (a is None and b is None) or np.array_equal(a, b)

@@ -18,7 +18,7 @@ from scipy import ndimage
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.agents.protocol import Phase
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, clear_of
 from sysnav.planning.exploration import InRoomExplorer, goal_cover
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo
@@ -34,6 +34,8 @@ SUPPORT_REACH = 0.4
 # shadow behind a desk.
 OPEN_SHARE = 0.4
 OPEN_SIDE = 2.0
+# Frontier cells whose clearance is looked up at a time, nearest first.
+FRONTIER_BATCH = 256
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -53,17 +55,20 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     metre away and not ``rejected``; ``None`` only when there is none: however few such
     cells are left, they may be the only way on (the edge of a room seen through its
     door)."""
-    frontier = free & ndimage.binary_dilation(~known) & \
-        (ndimage.distance_transform_edt(~occupied) * grid.resolution > radius + 0.1)
-    rr, cc = np.nonzero(frontier)
-    if not len(rr):
-        return None
+    rr, cc = np.nonzero(free & ndimage.binary_dilation(~known))
     xy = grid.to_world(rr, cc)
     d = np.linalg.norm(xy - here, axis=1)
-    far = (d > 1.0) & ~rejected(xy)
-    if not far.any():
-        return None
-    return xy[far][int(np.argmin(d[far]))]
+    far = np.flatnonzero(d > 1.0)
+    far = far[~rejected(xy[far])]
+    # Nearest first, clearance looked up a batch at a time: the nearest clear cell is
+    # almost always among the first few.
+    order = far[np.argsort(d[far], kind="stable")]
+    for start in range(0, len(order), FRONTIER_BATCH):
+        batch = order[start:start + FRONTIER_BATCH]
+        clear = clear_of(occupied, rr[batch], cc[batch], grid.resolution, radius + 0.1)
+        if clear.any():
+            return xy[batch[int(np.argmax(clear))]]
+    return None
 
 
 def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied: np.ndarray,
