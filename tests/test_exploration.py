@@ -278,6 +278,33 @@ def test_a_frontier_of_a_few_cells_is_still_a_way_on():
                             everywhere) is None
 
 
+def test_the_opening_the_robot_heads_for_is_kept_while_it_is_still_one():
+    """A room with a doorway onto unknown space at each end and the robot a little nearer
+    the west one: held to the east doorway, the search keeps it however near the west one
+    is (building-0040 drove between two such openings for 140 s, each in turn the nearer
+    as the path to the other wound round a wall); once the east doorway is seen through
+    it no longer opens onto anything, and the search turns to the nearest again."""
+    from sysnav.agents.rooms import open_frontier
+
+    grid, free, occ = _room(8.0, 4.0, margin=3.0)
+    west = _cells(grid, -0.2, 0.05, 1.5, 2.5)
+    east = _cells(grid, 7.95, 8.2, 1.5, 2.5)
+    occ = occ & ~west & ~east
+    free = free | west | east
+    known = free | occ
+    never = lambda xy: np.zeros(len(xy), dtype=bool)  # noqa: E731
+    robot = np.array([3.6, 2.0])
+    nearest = open_frontier(grid, free, known, occ, robot, 0.1, never)
+    assert nearest is not None and nearest[0] < 0.5
+    held = open_frontier(grid, free, known, occ, robot, 0.1, never, np.array([8.0, 2.0]))
+    assert held is not None and held[0] > 7.5
+    beyond_east = _cells(grid, 8.0, 11.0, 0.5, 3.5)
+    seen = known | beyond_east
+    again = open_frontier(grid, free | beyond_east, seen, occ, robot, 0.1, never,
+                          np.array([8.0, 2.0]))
+    assert again is not None and again[0] < 0.5
+
+
 def test_the_unexplored_opens_at_a_doorway_not_at_the_shadow_behind_a_desk():
     """A mapped room with a door onto unknown space at its far end and, near the robot, a
     desk whose back was never seen: the nearest frontier is the desk's shadow, the place

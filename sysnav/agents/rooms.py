@@ -36,6 +36,9 @@ OPEN_SHARE = 0.4
 OPEN_SIDE = 2.0
 # Frontier cells whose clearance is looked up at a time, nearest first.
 FRONTIER_BATCH = 256
+# The place the robot is heading for in the unexplored is kept while a frontier cell stays
+# within this distance of it (metres).
+KEEP_RADIUS = 0.5
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -50,16 +53,27 @@ def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
                      occupied: np.ndarray, here: np.ndarray, radius: float,
-                     rejected: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
+                     rejected: Callable[[np.ndarray], np.ndarray],
+                     keep: np.ndarray | None = None) -> np.ndarray | None:
     """The nearest free cell next to unknown space with room for the robot, more than a
     metre away and not ``rejected``; ``None`` only when there is none: however few such
     cells are left, they may be the only way on (the edge of a room seen through its
-    door)."""
+    door). While such a cell lies within ``KEEP_RADIUS`` of ``keep`` (where the robot is
+    heading), the one nearest ``keep`` instead: two openings nearly as near by a straight
+    line, each reached round a wall by a path that first goes toward the other, would
+    otherwise take turns at being the nearer, and the robot would drive between them."""
     rr, cc = np.nonzero(free & ndimage.binary_dilation(~known))
     xy = grid.to_world(rr, cc)
     d = np.linalg.norm(xy - here, axis=1)
     far = np.flatnonzero(d > 1.0)
     far = far[~rejected(xy[far])]
+    if keep is not None:
+        gap = np.linalg.norm(xy[far] - keep, axis=1)
+        held = far[gap <= KEEP_RADIUS]
+        held = held[np.argsort(gap[gap <= KEEP_RADIUS], kind="stable")]
+        clear = clear_of(occupied, rr[held], cc[held], grid.resolution, radius + 0.1)
+        if clear.any():
+            return xy[held[int(np.argmax(clear))]]
     # Nearest first, clearance looked up a batch at a time: the nearest clear cell is
     # almost always among the first few.
     order = far[np.argsort(d[far], kind="stable")]
@@ -73,7 +87,8 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
 
 def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied: np.ndarray,
                   here: np.ndarray, radius: float,
-                  rejected: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
+                  rejected: Callable[[np.ndarray], np.ndarray],
+                  keep: np.ndarray | None = None) -> np.ndarray | None:
     """``nearest_frontier`` among the frontier cells that open onto unknown space
     (``OPEN_SHARE`` of the ``OPEN_SIDE`` square round them unknown): where the unexplored
     part of the building begins."""
@@ -81,7 +96,7 @@ def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied:
     unknown = ndimage.uniform_filter((~known).astype(np.float32), size=side, mode="constant",
                                      cval=1.0)
     return nearest_frontier(grid, free & (unknown >= OPEN_SHARE), known, occupied, here,
-                            radius, rejected)
+                            radius, rejected, keep)
 
 
 class RoomExploration:
@@ -102,6 +117,9 @@ class RoomExploration:
         self._seen_grid = None
         self._view: tuple[np.ndarray, np.ndarray] | None = None
         self._purpose = Phase.TRANSIT
+        # Where in the unexplored (or, with no room left, which frontier) the robot is
+        # heading; None while it covers or enters a room.
+        self._ahead: np.ndarray | None = None
 
     @property
     def current_room(self) -> str | None:
@@ -208,6 +226,7 @@ class RoomExploration:
             mask = builder.dense_mask(room.mask, occ.grid)
             if builder.room_at(here) != rid and room.state == "unvisited":
                 self._purpose = Phase.TRANSIT
+                self._ahead = None
                 return self._room_entry(room, mask)
             with parts.timed("explore"):
                 plan = self.explorer.plan(occ.grid, occ.free(), occ.blocked(parts.body), mask,
@@ -216,6 +235,7 @@ class RoomExploration:
                 g.set_room_state(rid, "exploring")
                 self._view = (plan.waypoints[0], plan.views[0])
                 self._purpose = Phase.COVERAGE
+                self._ahead = None
                 return plan.waypoints[0]
             if room.state != "covered":
                 parts.event(t, f"{rid} covered")
@@ -270,19 +290,23 @@ class RoomExploration:
     def _into_unexplored(self, here: np.ndarray) -> np.ndarray | None:
         """The next waypoint into the unexplored (``_beyond``), walked as exploration."""
         self._purpose = Phase.EXPLORE
-        return self._beyond(here)
+        self._ahead = self._beyond(here)
+        return self._ahead
 
     def _beyond(self, here: np.ndarray) -> np.ndarray | None:
-        """Where the map opens onto unknown space nearest the robot (``open_frontier``)."""
+        """Where the map opens onto unknown space nearest the robot (``open_frontier``), or
+        the place the robot is heading for there while it still does."""
         occ = self.parts.perception.map
         if occ.grid is None:
             return None
         return open_frontier(occ.grid, occ.free(), occ.known(), occ.occupied(), here,
-                             self.parts.body.radius, self.explorer.near_rejected)
+                             self.parts.body.radius, self.explorer.near_rejected, self._ahead)
 
     def _frontier(self, here: np.ndarray) -> np.ndarray | None:
         """Frontier fallback (``nearest_frontier``), other than where the base autonomy
         already failed to go."""
         occ = self.parts.perception.map
-        return nearest_frontier(occ.grid, occ.free(), occ.known(), occ.occupied(), here,
-                                self.parts.body.radius, self.explorer.near_rejected)
+        self._ahead = nearest_frontier(occ.grid, occ.free(), occ.known(), occ.occupied(), here,
+                                       self.parts.body.radius, self.explorer.near_rejected,
+                                       self._ahead)
+        return self._ahead
