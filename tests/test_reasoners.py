@@ -190,6 +190,43 @@ def test_oracle_reads_the_truth():
     assert oracle.object_attribute(chair, "color").value == "red"
 
 
+def test_the_oracle_finds_the_target_in_the_unexplored_when_no_graph_room_holds_its_room():
+    """The unexplored holds the target while the agent's graph has no room over the
+    target's world room (only the living room mapped), not once a room over the bedroom's
+    floor is in it; without the graph it is judged by the world room at its opening. The
+    assembler hands an oracle the agent's graph."""
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.eval.episodes import Episode
+    from sysnav.reasoning.protocol import UNEXPLORED
+    from sysnav.sim.simulator import Simulator, WorldScene
+    from sysnav.types import Pose
+
+    world = two_rooms_world()
+    living = np.array([[0, 0], [5, 0], [5, 5], [0, 5]], dtype=float)
+    floor = np.array([[5.3, 1.5], [9.0, 1.5], [9.0, 4.7], [5.3, 4.7]])
+    graph = [living]
+    oracle = OracleReasoner(world, ["obj_10"], lambda: graph)
+    here = RoomInfo("r0", centroid=(2.5, 2.5), polygon=living)
+    # The opening is in the living room: by the world room there, nothing lies beyond it.
+    beyond = RoomInfo(UNEXPLORED, distance=2.0, centroid=(4.5, 2.5))
+    goal = Goal("tv_monitor", [], "tv_monitor")
+    assert not OracleReasoner(world, ["obj_10"]).early_stop(here, beyond, goal).switch
+    assert oracle.early_stop(here, beyond, goal).switch
+    graph.append(floor)
+    assert not oracle.early_stop(here, beyond, goal).switch
+    ep = Episode("t", "w", (1.5, 2.5, 0.0), "tv_monitor", ["obj_10"], 60.0)
+    parts = assemble(WorldScene(world), ep, EvalSettings(reasoner="oracle"), 0)
+    assert parts.reasoner.graph_rooms() == []
+    sim = Simulator(parts.scene, parts.body, seed=0)
+    obs = sim.reset(Pose(1.5, 2.5, 0.0, 0.0))
+    parts.agent.reset(parts.goal)
+    while sim.t < 2.0:
+        obs = sim.step(parts.agent.act(obs))
+    rooms = parts.agent.parts.builder.graph.rooms
+    assert rooms and [len(p) for p in parts.reasoner.graph_rooms()] == \
+        [len(r.polygon) for r in rooms.values()]
+
+
 @pytest.mark.slow
 def _typed(rooms: str, kind: str, seeds, n_rooms: int) -> list[tuple[str, str]]:
     """(true type, the prior's type from the room's objects) for every furnished room of

@@ -191,4 +191,10 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     reasoner = make_reasoner(settings, scene.world, episode.target_ids, episode.id)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
+    if getattr(reasoner, "name", "") == "oracle":
+        def graph_rooms() -> list:
+            parts = getattr(agent, "parts", None)
+            return [] if parts is None else [r.polygon for r in
+                                              parts.builder.graph.rooms.values()]
+        reasoner.graph_rooms = graph_rooms
     return Assembled(scene, body, goal, agent, reasoner, detector, sim_config)

@@ -3,21 +3,24 @@
 It lives with the scorer, not with the agent: it reads the world and the episode's targets.
 Rooms the agent segmented are matched to world rooms by polygon overlap (or by centroid when
 the agent has no polygon yet); objects to world objects by the nearest centre of the same
-category.
+category. The unexplored part of the building holds the target when a target's world room is
+held by none of the rooms in the agent's scene graph (``graph_rooms``, handed over by the
+assembler).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
 from sysnav.eval.episodes import objects_near
-from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, EarlyStop, ObjectInfo,
-                                       RelationVerdict, RoomChoice, RoomInfo, RoomType,
-                                       attribute_question, early_stop_question,
+from sysnav.reasoning.protocol import (UNEXPLORED, AttributeValue, DecisionLog, EarlyStop,
+                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo,
+                                       RoomType, attribute_question, early_stop_question,
                                        relation_question, room_category_question,
                                        room_query_question)
 from sysnav.sim.world import World
@@ -27,10 +30,14 @@ from sysnav.types import Goal
 class OracleReasoner:
     name = "oracle"
 
-    def __init__(self, world: World, target_ids: list[str]) -> None:
+    def __init__(self, world: World, target_ids: list[str],
+                 graph_rooms: Callable[[], list[np.ndarray]] | None = None) -> None:
         self.world = world
         self.targets = [o for o in world.objects if o.id in set(target_ids)]
         self.target_rooms = {o.room for o in self.targets}
+        # The outlines of the rooms in the agent's scene graph now; without them the
+        # unexplored is judged by the world room at its opening.
+        self.graph_rooms = graph_rooms
         self.log = DecisionLog()
 
     def reset(self, goal: Goal) -> None:
@@ -48,18 +55,30 @@ class OracleReasoner:
                 return best
         return self.world.room_at(*room.centroid)
 
+    def _covers(self, polygon: np.ndarray, rid: str) -> bool:
+        """Whether an agent's room outline overlaps world room ``rid`` by a third of it, or
+        1 m2."""
+        shape = self.world.room_by_id()[rid].shape if rid in self.world.room_by_id() else None
+        if shape is None or polygon is None or len(polygon) < 3:
+            return False
+        return shape.intersection(Polygon(polygon).buffer(0)).area >= min(1.0, shape.area / 3)
+
     def _holds_target(self, room: RoomInfo) -> bool:
         """Whether the agent's room covers a target's world room. The agent's polygon is
         free floor: it stops short of a refrigerator against the wall, so testing the
         target's centre against it misses the room the target is in; overlap with the
-        world room (a third of it, or 1 m2) does not."""
+        world room (a third of it, or 1 m2) does not. The unexplored holds a target that
+        lies in a world room no room of the agent's graph covers."""
+        if room.id == UNEXPLORED and self.graph_rooms is not None:
+            held = shapely.union_all([Polygon(p).buffer(0) for p in self.graph_rooms()
+                                      if p is not None and len(p) >= 3])
+            rooms = self.world.room_by_id()
+            return any(rid in rooms and rooms[rid].shape.intersection(held).area <
+                       min(1.0, rooms[rid].shape.area / 3) for rid in self.target_rooms)
         if room.polygon is not None and len(room.polygon) >= 3:
             mine = Polygon(room.polygon).buffer(0)
-            rooms = self.world.room_by_id()
             for rid in self.target_rooms:
-                shape = rooms[rid].shape if rid in rooms else None
-                if shape is not None and shape.intersection(mine).area >= min(
-                        1.0, shape.area / 3):
+                if self._covers(room.polygon, rid):
                     return True
             return any(mine.buffer(0.3).contains(shapely.Point(o.center[0], o.center[1]))
                        for o in self.targets)
