@@ -278,12 +278,13 @@ def test_a_frontier_of_a_few_cells_is_still_a_way_on():
                             everywhere) is None
 
 
-def test_the_opening_the_robot_heads_for_is_kept_while_it_is_still_one():
+def test_the_opening_the_robot_heads_for_is_kept_while_it_is_nearly_the_nearest():
     """A room with a doorway onto unknown space at each end and the robot a little nearer
-    the west one: held to the east doorway, the search keeps it however near the west one
-    is (building-0040 drove between two such openings for 140 s, each in turn the nearer
-    as the path to the other wound round a wall); once the east doorway is seen through
-    it no longer opens onto anything, and the search turns to the nearest again."""
+    the west one: held to the east doorway, the search keeps it while the west one is nearer
+    by less than a metre (building-0040 drove between two such openings for 140 s, each in
+    turn the nearer as the path to the other wound round a wall), not once the west one is
+    much the nearer; once the east doorway is seen through it no longer opens onto
+    anything, and the search turns to the nearest again."""
     from sysnav.agents.rooms import open_frontier
 
     grid, free, occ = _room(8.0, 4.0, margin=3.0)
@@ -298,6 +299,9 @@ def test_the_opening_the_robot_heads_for_is_kept_while_it_is_still_one():
     assert nearest is not None and nearest[0] < 0.5
     held = open_frontier(grid, free, known, occ, robot, 0.1, never, np.array([8.0, 2.0]))
     assert held is not None and held[0] > 7.5
+    let_go = open_frontier(grid, free, known, occ, np.array([2.0, 2.0]), 0.1, never,
+                           np.array([8.0, 2.0]))
+    assert let_go is not None and let_go[0] < 0.5
     beyond_east = _cells(grid, 8.0, 11.0, 0.5, 3.5)
     seen = known | beyond_east
     again = open_frontier(grid, free | beyond_east, seen, occ, robot, 0.1, never,

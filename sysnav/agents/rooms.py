@@ -37,8 +37,10 @@ OPEN_SIDE = 2.0
 # Frontier cells whose clearance is looked up at a time, nearest first.
 FRONTIER_BATCH = 256
 # The place the robot is heading for in the unexplored is kept while a frontier cell stays
-# within this distance of it (metres).
+# within ``KEEP_RADIUS`` of it and is no more than ``KEEP_MARGIN`` farther than the nearest
+# (metres).
 KEEP_RADIUS = 0.5
+KEEP_MARGIN = 1.0
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -58,31 +60,34 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     """The nearest free cell next to unknown space with room for the robot, more than a
     metre away and not ``rejected``; ``None`` only when there is none: however few such
     cells are left, they may be the only way on (the edge of a room seen through its
-    door). While such a cell lies within ``KEEP_RADIUS`` of ``keep`` (where the robot is
-    heading), the one nearest ``keep`` instead: two openings nearly as near by a straight
-    line, each reached round a wall by a path that first goes toward the other, would
-    otherwise take turns at being the nearer, and the robot would drive between them."""
+    door). Where the robot is heading (``keep``) still is such a cell (one lies within
+    ``KEEP_RADIUS`` of it) and is at most ``KEEP_MARGIN`` farther than the nearest, it is
+    kept: two openings nearly as near by a straight line, each reached round a wall by a
+    path that first goes toward the other, would otherwise take turns at being the nearer,
+    and the robot would drive between them. Kept whatever the nearest, it held the robot
+    to openings a long way round while nearer ones turned up."""
     rr, cc = np.nonzero(free & ndimage.binary_dilation(~known))
     xy = grid.to_world(rr, cc)
     d = np.linalg.norm(xy - here, axis=1)
     far = np.flatnonzero(d > 1.0)
     far = far[~rejected(xy[far])]
-    if keep is not None:
-        gap = np.linalg.norm(xy[far] - keep, axis=1)
-        held = far[gap <= KEEP_RADIUS]
-        held = held[np.argsort(gap[gap <= KEEP_RADIUS], kind="stable")]
-        clear = clear_of(occupied, rr[held], cc[held], grid.resolution, radius + 0.1)
-        if clear.any():
-            return xy[held[int(np.argmax(clear))]]
     # Nearest first, clearance looked up a batch at a time: the nearest clear cell is
     # almost always among the first few.
     order = far[np.argsort(d[far], kind="stable")]
+    nearest = None
     for start in range(0, len(order), FRONTIER_BATCH):
         batch = order[start:start + FRONTIER_BATCH]
         clear = clear_of(occupied, rr[batch], cc[batch], grid.resolution, radius + 0.1)
         if clear.any():
-            return xy[batch[int(np.argmax(clear))]]
-    return None
+            nearest = batch[int(np.argmax(clear))]
+            break
+    if nearest is None or keep is None:
+        return None if nearest is None else xy[nearest]
+    gap = np.linalg.norm(xy[far] - keep, axis=1)
+    held = far[(gap <= KEEP_RADIUS) & (d[far] <= d[nearest] + KEEP_MARGIN)]
+    held = held[np.argsort(np.linalg.norm(xy[held] - keep, axis=1), kind="stable")]
+    clear = clear_of(occupied, rr[held], cc[held], grid.resolution, radius + 0.1)
+    return xy[held[int(np.argmax(clear))]] if clear.any() else xy[nearest]
 
 
 def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied: np.ndarray,
