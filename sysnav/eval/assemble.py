@@ -193,8 +193,7 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
     if getattr(reasoner, "name", "") == "oracle":
         def graph_rooms() -> list:
-            parts = getattr(agent, "parts", None)
-            return [] if parts is None else [r.polygon for r in
-                                              parts.builder.graph.rooms.values()]
+            graph = agent.artifacts().scene_graph
+            return [] if graph is None else [r.polygon for r in graph.rooms.values()]
         reasoner.graph_rooms = graph_rooms
     return Assembled(scene, body, goal, agent, reasoner, detector, sim_config)
