@@ -55,31 +55,28 @@ class OracleReasoner:
                 return best
         return self.world.room_at(*room.centroid)
 
-    def _covers(self, polygon: np.ndarray, rid: str) -> bool:
-        """Whether an agent's room outline overlaps world room ``rid`` by a third of it, or
-        1 m2."""
-        shape = self.world.room_by_id()[rid].shape if rid in self.world.room_by_id() else None
-        if shape is None or polygon is None or len(polygon) < 3:
-            return False
-        return shape.intersection(Polygon(polygon).buffer(0)).area >= min(1.0, shape.area / 3)
+    def _covers(self, area, rid: str) -> bool:
+        """Whether the agent's floor ``area`` (a shapely geometry) overlaps world room
+        ``rid`` by a third of it, or 1 m2."""
+        room = self.world.room_by_id().get(rid)
+        return room is not None and room.shape.intersection(area).area >= min(
+            1.0, room.shape.area / 3)
 
     def _holds_target(self, room: RoomInfo) -> bool:
         """Whether the agent's room covers a target's world room. The agent's polygon is
         free floor: it stops short of a refrigerator against the wall, so testing the
         target's centre against it misses the room the target is in; overlap with the
         world room (a third of it, or 1 m2) does not. The unexplored holds a target that
-        lies in a world room no room of the agent's graph covers."""
+        lies in a world room the rooms of the agent's graph do not cover."""
         if room.id == UNEXPLORED and self.graph_rooms is not None:
             held = shapely.union_all([Polygon(p).buffer(0) for p in self.graph_rooms()
                                       if p is not None and len(p) >= 3])
             rooms = self.world.room_by_id()
-            return any(rid in rooms and rooms[rid].shape.intersection(held).area <
-                       min(1.0, rooms[rid].shape.area / 3) for rid in self.target_rooms)
+            return any(rid in rooms and not self._covers(held, rid) for rid in self.target_rooms)
         if room.polygon is not None and len(room.polygon) >= 3:
             mine = Polygon(room.polygon).buffer(0)
-            for rid in self.target_rooms:
-                if self._covers(room.polygon, rid):
-                    return True
+            if any(self._covers(mine, rid) for rid in self.target_rooms):
+                return True
             return any(mine.buffer(0.3).contains(shapely.Point(o.center[0], o.center[1]))
                        for o in self.targets)
         return self.world_room(room) in self.target_rooms
