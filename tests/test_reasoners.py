@@ -222,9 +222,10 @@ def test_the_oracle_finds_the_target_in_the_unexplored_when_no_graph_room_holds_
     parts.agent.reset(parts.goal)
     while sim.t < 2.0:
         obs = sim.step(parts.agent.act(obs))
-    rooms = parts.agent.parts.builder.graph.rooms
-    assert rooms and [len(p) for p in parts.reasoner.graph_rooms()] == \
-        [len(r.polygon) for r in rooms.values()]
+    rooms = list(parts.agent.artifacts().scene_graph.rooms.values())
+    outlines = parts.reasoner.graph_rooms()
+    assert rooms and len(outlines) == len(rooms)
+    assert all(np.array_equal(p, r.polygon) for p, r in zip(outlines, rooms))
 
 
 @pytest.mark.slow
