@@ -64,7 +64,6 @@ class GridSpec:
         return (rr + r0) * self.cols + (cc + c0)
 
 
-
 def clear_of(occupied: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolution: float,
              reach: float) -> np.ndarray:
     """Whether each cell (``rows``, ``cols``) is more than ``reach`` metres from every

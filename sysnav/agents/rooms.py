@@ -84,8 +84,8 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     if nearest is None or keep is None:
         return None if nearest is None else xy[nearest]
     gap = np.linalg.norm(xy[far] - keep, axis=1)
-    held = far[(gap <= KEEP_RADIUS) & (d[far] <= d[nearest] + KEEP_MARGIN)]
-    held = held[np.argsort(np.linalg.norm(xy[held] - keep, axis=1), kind="stable")]
+    near = (gap <= KEEP_RADIUS) & (d[far] <= d[nearest] + KEEP_MARGIN)
+    held = far[near][np.argsort(gap[near], kind="stable")]
     clear = clear_of(occupied, rr[held], cc[held], grid.resolution, radius + 0.1)
     return xy[held[int(np.argmax(clear))]] if clear.any() else xy[nearest]
 

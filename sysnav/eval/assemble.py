@@ -191,7 +191,9 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     reasoner = make_reasoner(settings, scene.world, episode.target_ids, episode.id)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
     agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
-    if getattr(reasoner, "name", "") == "oracle":
+    from sysnav.eval.oracle import OracleReasoner
+
+    if isinstance(reasoner, OracleReasoner):
         def graph_rooms() -> list:
             graph = agent.artifacts().scene_graph
             return [] if graph is None else [r.polygon for r in graph.rooms.values()]

@@ -35,6 +35,7 @@ class OracleReasoner:
         self.world = world
         self.targets = [o for o in world.objects if o.id in set(target_ids)]
         self.target_rooms = {o.room for o in self.targets}
+        self._rooms = world.room_by_id()
         # The outlines of the rooms in the agent's scene graph now; without them the
         # unexplored is judged by the world room at its opening.
         self.graph_rooms = graph_rooms
@@ -58,7 +59,7 @@ class OracleReasoner:
     def _covers(self, area, rid: str) -> bool:
         """Whether the agent's floor ``area`` (a shapely geometry) overlaps world room
         ``rid`` by a third of it, or 1 m2."""
-        room = self.world.room_by_id().get(rid)
+        room = self._rooms.get(rid)
         return room is not None and room.shape.intersection(area).area >= min(
             1.0, room.shape.area / 3)
 
@@ -71,8 +72,8 @@ class OracleReasoner:
         if room.id == UNEXPLORED and self.graph_rooms is not None:
             held = shapely.union_all([Polygon(p).buffer(0) for p in self.graph_rooms()
                                       if p is not None and len(p) >= 3])
-            rooms = self.world.room_by_id()
-            return any(rid in rooms and not self._covers(held, rid) for rid in self.target_rooms)
+            return any(rid in self._rooms and not self._covers(held, rid)
+                       for rid in self.target_rooms)
         if room.polygon is not None and len(room.polygon) >= 3:
             mine = Polygon(room.polygon).buffer(0)
             if any(self._covers(mine, rid) for rid in self.target_rooms):
@@ -87,7 +88,7 @@ class OracleReasoner:
     def room_category(self, room: RoomInfo) -> RoomType:
         t0 = time.perf_counter()
         rid = self.world_room(room)
-        rtype = self.world.room_by_id()[rid].type if rid else "unknown"
+        rtype = self._rooms[rid].type if rid else "unknown"
         ans = RoomType(rtype, 1.0 if rid else 0.0)
         self.log.record("room_category", self.name, room_category_question(room),
                         {"room": room.id}, {"type": rtype}, ans, t0)
