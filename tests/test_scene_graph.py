@@ -20,7 +20,7 @@ from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.world import Door, Room, Wall, World
 from sysnav.types import Pose
 from tests.conftest import cached_world
-from tests.worlds import two_rooms_world
+from tests.worlds import corridor_corner, open_plan_home, two_rooms_world
 
 
 def _scan(sim, occ, body, pose):
@@ -290,3 +290,59 @@ def test_a_room_extends_over_its_furniture_to_its_walls_but_not_past_them():
     # The wall between them is shared out: each room's extent reaches its middle.
     assert (seg.extent[5:15, 42] == left).all() and (seg.extent[5:15, 43] == right).all()
     assert ((seg.extent == left) & free).sum() == (seg.labels == left).sum()
+
+
+def test_an_open_kitchen_and_a_narrow_hallway_are_rooms_of_their_own():
+    """No wall divides a kitchen open to the living room, and a 1.2 m hallway holds no floor
+    half a door's width from its walls; both were shared out among their neighbours. The
+    floor plan's line across the opening between the wall stubs parts the kitchen, the
+    hallway's long strip of floor seeds it, and the walls between the rooms either side of
+    the hallway, which line up across it, draw no line across it (they end in T-junctions)."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    world = open_plan_home()
+    builder = SceneGraphBuilder()
+    for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
+        pass
+    builder.update_rooms(occ, obs.t)
+    g = builder.graph
+    outlines = {rid: shapely.make_valid(Polygon(n.polygon)) for rid, n in g.rooms.items()}
+    found = {}
+    for room in world.rooms:
+        iou, rid = max((room.shape.intersection(p).area / room.shape.union(p).area, rid)
+                       for rid, p in outlines.items())
+        assert iou >= 0.5, (room.type, iou)
+        found[room.id] = rid
+    assert len(set(found.values())) == len(world.rooms) == len(g.rooms)
+    for d in world.doors:
+        a, b = sorted(found[r] for r in d.rooms)
+        assert (a, b) in g.room_edges, d.rooms
+
+
+def test_corridors_meeting_at_a_corner_stay_one_room():
+    """A ring building's corridors meet at corners through openings between wall stubs, as
+    an open kitchen meets its living room; drawn across, the line made each corridor a room
+    of its own, and the robot covered corridor after corridor (three fresh 40-room
+    buildings: SR 0.857 to 0.786). Behind such an opening the corridor's walls run on, so no
+    line is drawn: without that test (``corridor_depth`` 0) the corridors come out as two."""
+    from sysnav.scene.builder import SceneConfig
+    from sysnav.scene.rooms import RoomConfig
+
+    world = corridor_corner()
+    counts = {}
+    for depth in (RoomConfig().corridor_depth, 0.0):
+        builder = SceneGraphBuilder(SceneConfig(rooms=RoomConfig(corridor_depth=depth)))
+        for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
+            pass
+        builder.update_rooms(occ, obs.t)
+        counts[depth] = len(builder.graph.rooms)
+        if depth:
+            (room,) = builder.graph.rooms.values()
+            mask = builder.dense_mask(room.mask)
+            for arm in world.rooms:
+                floor = np.zeros(occ.grid.shape, dtype=bool)
+                draw(floor, occ.grid, arm.shape)
+                floor &= occ.free()
+                assert (mask & floor).sum() >= 0.9 * floor.sum() > 0
+    assert counts == {RoomConfig().corridor_depth: 1, 0.0: 2}

@@ -48,3 +48,41 @@ def two_rooms_world() -> World:
         o(11, "tv_monitor", (0.3, 2.0), (0.1, 1.0, 0.6), "black", "room_0"),
     ]
     return World("two rooms", rooms, walls, doors, objects, 2.6)
+
+
+def open_plan_home(t: float = 0.12) -> World:
+    """A living room with a kitchen open to it (a 2.8 m opening between 1.1 m stubs), a
+    1.2 m hallway off it through a 1.0 m opening, and two rooms either side of the hallway
+    whose dividing walls line up across it (x = 8)."""
+    rooms = [Room("room_0", "living_room", [(0, 0), (5, 0), (5, 5), (0, 5)]),
+             Room("room_1", "kitchen", [(0, 5), (5, 5), (5, 8), (0, 8)]),
+             Room("room_2", "hallway", [(5, 3), (11, 3), (11, 4.2), (5, 4.2)]),
+             Room("room_3", "bedroom", [(5, 0), (8, 0), (8, 3), (5, 3)]),
+             Room("room_4", "office", [(8, 0), (11, 0), (11, 3), (8, 3)]),
+             Room("room_5", "bedroom", [(5, 4.2), (8, 4.2), (8, 8), (5, 8)]),
+             Room("room_6", "bathroom", [(8, 4.2), (11, 4.2), (11, 8), (8, 8)])]
+    segments = [((0, 0), (11, 0)), ((11, 0), (11, 8)), ((11, 8), (0, 8)), ((0, 8), (0, 0)),
+                ((0, 5), (5, 5)), ((5, 0), (5, 8)), ((5, 3), (11, 3)), ((5, 4.2), (11, 4.2)),
+                ((8, 0), (8, 3)), ((8, 4.2), (8, 8))]
+    walls = [Wall(a, b, t) for a, b in segments]
+    opening = {"kind": "opening"}
+    doors = [Door((2.5, 5.0), 2.8, 2.6, 0.0, ["room_0", "room_1"], opening),
+             Door((5.0, 3.6), 1.0, 2.6, 1.5708, ["room_0", "room_2"], opening),
+             Door((6.5, 3.0), 0.9, 2.05, 0.0, ["room_2", "room_3"]),
+             Door((9.5, 3.0), 0.9, 2.05, 0.0, ["room_2", "room_4"]),
+             Door((6.5, 4.2), 0.9, 2.05, 0.0, ["room_2", "room_5"]),
+             Door((9.5, 4.2), 0.9, 2.05, 0.0, ["room_2", "room_6"])]
+    return World("open-plan", rooms, walls, doors, [], 2.6)
+
+
+def corridor_corner(t: float = 0.15) -> World:
+    """Two 2.4 m corridors meeting at a corner, as a ring building's do: the short one's end
+    opens onto the long one's side through a 1.8 m opening between 0.3 m stubs."""
+    rooms = [Room("room_0", "corridor", [(0, 0), (12, 0), (12, 2.4), (0, 2.4)]),
+             Room("room_1", "corridor", [(0, 2.4), (2.4, 2.4), (2.4, 12), (0, 12)])]
+    segments = [((0, 0), (12, 0)), ((12, 0), (12, 2.4)), ((12, 2.4), (2.4, 2.4)),
+                ((2.4, 2.4), (2.4, 12)), ((2.4, 12), (0, 12)), ((0, 12), (0, 0)),
+                ((0, 2.4), (2.4, 2.4))]
+    walls = [Wall(a, b, t) for a, b in segments]
+    doors = [Door((1.2, 2.4), 1.8, 2.6, 0.0, ["room_0", "room_1"], {"kind": "opening"})]
+    return World("corridor-corner", rooms, walls, doors, [], 2.6)

@@ -4,8 +4,12 @@ Walls are told from furniture by their points: cells whose points reach high (``
 the panorama's depth raises to the wall's full height where the upside-down LiDAR sees only
 its foot), or occupied cells in long straight runs (a morphological opening with line
 elements, the grid form of fitting planes to wall points) that stand taller than furniture.
-Dilating the walls by more than half a door's width cuts the free space at every doorway;
-each remaining connected component seeds a room, and the seeds grow back over all free space.
+Where two pieces of wall in one line end free, facing each other across an opening, the
+line a floor plan would draw between them counts as wall too (a kitchen open to the living
+room), unless walls run on behind it (corridors meeting at a corner stay one). Dilating the
+walls by more than half a door's width cuts the free space at every doorway; each remaining
+connected component seeds a room, as does a long strip of floor down a hallway too narrow
+to keep any floor that far from its walls, and the seeds grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
 kept as the map grows by matching each new segmentation to the previous rooms by overlap.
 
@@ -36,6 +40,11 @@ class RoomConfig:
     door_half_width: float = 0.5
     min_room_area: float = 1.0
     min_seed_area: float = 0.75
+    hall_half_width: float = 0.35
+    min_hall_length: float = 2.0
+    max_opening: float = 4.5
+    stub_length: float = 0.3
+    corridor_depth: float = 8.0
 
 
 @dataclass
@@ -64,14 +73,18 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
                   cfg: RoomConfig = RoomConfig()) -> Segmentation:
     res = grid.resolution
     walls = wall_mask(occupied, top, res, cfg)
-    cut = ndimage.distance_transform_edt(~walls) * res > cfg.door_half_width
-    seeds, n = ndimage.label(free & cut)
-    if n == 0:
+    walls = walls | opening_lines(walls, free, occupied, res, cfg)
+    clearance = ndimage.distance_transform_edt(~walls) * res
+    seeds, n = ndimage.label(free & (clearance > cfg.door_half_width))
+    if n:
+        sizes = ndimage.sum_labels(np.ones_like(seeds), seeds,
+                                   index=np.arange(1, n + 1)) * res ** 2
+        keep = np.flatnonzero(sizes >= cfg.min_seed_area) + 1
+        seeds = np.where(np.isin(seeds, keep), seeds, 0)
+    seeds = _add_hall_seeds(seeds, free, occupied & ~walls, clearance, res, cfg)
+    if not seeds.any():
         empty = np.zeros(free.shape, dtype=np.int32)
         return Segmentation(empty, {}, empty)
-    sizes = ndimage.sum_labels(np.ones_like(seeds), seeds, index=np.arange(1, n + 1)) * res ** 2
-    keep = np.flatnonzero(sizes >= cfg.min_seed_area) + 1
-    seeds = np.where(np.isin(seeds, keep), seeds, 0)
     _, idx = ndimage.distance_transform_edt(seeds == 0, return_indices=True)
     grown = seeds[idx[0], idx[1]]
     labels = np.where(free, grown, 0).astype(np.int32)
@@ -95,19 +108,129 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
                 continue
             xy = grid.to_world(rr[sel], cc[sel]).mean(axis=0)
             doors[(int(p), int(q))] = (float(xy[0]), float(xy[1]))
-    return Segmentation(labels, doors, room_extent(labels, occupied & ~walls, walls))
+    extent = room_extent(labels, occupied & ~walls, walls, ~free & ~occupied)
+    return Segmentation(labels, doors, extent)
 
 
-def room_extent(labels: np.ndarray, furniture: np.ndarray, walls: np.ndarray) -> np.ndarray:
+def opening_lines(walls: np.ndarray, free: np.ndarray, occupied: np.ndarray, res: float,
+                  cfg: RoomConfig) -> np.ndarray:
+    """The wall line a floor plan draws across an opening: between two pieces of wall in
+    one line whose facing ends stand free (floor on both sides, no wall running across), up
+    to ``max_opening`` apart over known floor, most of it free (a plant may stand in it).
+    A kitchen open to the living room is told from it by such a line; a wall ending in a
+    corner or a T-junction (the walls between rooms along a corridor) has no free end, and
+    an opening with a corridor behind it (``_channel``) gets no line, so corridors are not
+    cut up."""
+    return _opening_lines_along(walls, free, occupied, res, cfg) | \
+        _opening_lines_along(walls.T, free.T, occupied.T, res, cfg).T
+
+
+def _opening_lines_along(walls: np.ndarray, free: np.ndarray, occupied: np.ndarray,
+                         res: float, cfg: RoomConfig) -> np.ndarray:
+    """``opening_lines`` for lines running along axis 0, every column at once."""
+    rows, cols = walls.shape
+    side = max(2, int(round(cfg.stub_length / res)))
+    if rows < 2 * side + 2 or cols < 2 * side + 1:
+        return np.zeros(walls.shape, dtype=bool)
+    padded = np.pad(walls, ((0, 0), (side, side)))
+    # A free end: no wall ``side`` cells to either side of the end, across the line.
+    open_across = ~padded[:, :-2 * side] & ~padded[:, 2 * side:]
+    idx = np.broadcast_to(np.arange(rows)[:, None], walls.shape)
+    # Each wall cell's run of wall up to it (``run``) and from it on (``back``).
+    run = idx - np.maximum.accumulate(np.where(walls, -1, idx), axis=0)
+    back = np.minimum.accumulate(np.where(walls, rows, idx)[::-1], axis=0)[::-1] - idx
+    nxt = np.minimum.accumulate(np.where(walls, idx, rows)[::-1], axis=0)[::-1]
+    er, ec = np.nonzero(walls[:-1] & ~walls[1:])
+    b = nxt[er + 1, ec]
+    ok = b < rows
+    er, ec, b = er[ok], ec[ok], b[ok]
+    gap = b - er - 1
+    ok = (gap <= int(cfg.max_opening / res)) & (run[er, ec] >= side) & (back[b, ec] >= side) \
+        & open_across[er, ec] & open_across[b, ec]
+    er, ec, b, gap = er[ok], ec[ok], b[ok], gap[ok]
+    # Over the gap: all of it known floor, most of it free.
+    n_free = np.cumsum(free, axis=0)
+    n_known = np.cumsum(free | occupied, axis=0)
+    in_free = n_free[b - 1, ec] - n_free[er, ec]
+    in_known = n_known[b - 1, ec] - n_known[er, ec]
+    ok = (in_known == gap) & (2 * in_free >= gap)
+    er, ec, b = er[ok], ec[ok], b[ok]
+    ok = ~(_channel(walls, er, b, ec, 1, side, res, cfg) |
+           _channel(walls, er, b, ec, -1, side, res, cfg))
+    mark = np.zeros((rows + 1, cols), dtype=np.int32)
+    np.add.at(mark, (er[ok] + 1, ec[ok]), 1)
+    np.add.at(mark, (b[ok], ec[ok]), -1)
+    return np.cumsum(mark[:-1], axis=0) > 0
+
+
+def _channel(walls: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, step: int,
+             side: int, res: float, cfg: RoomConfig) -> np.ndarray:
+    """Whether, on the ``step`` side of each gap (rows ``er`` + 1 to ``b`` - 1 of column
+    ``ec``), walls run on at both of its ends for most of ``corridor_depth``: a corridor,
+    which goes on past the opening (a ring's corridors meeting at a corner), where a
+    kitchen's walls stop at its back wall."""
+    depth = int(cfg.corridor_depth / res)
+    if len(er) == 0 or depth == 0:
+        return np.zeros(len(er), dtype=bool)
+    rows, cols = walls.shape
+    run = np.vstack([np.zeros((1, cols), dtype=np.int32), np.cumsum(walls, axis=0)])
+    cc = ec[:, None] + step * np.arange(1, depth + 1)[None, :]
+    inside = (cc >= 0) & (cc < cols)
+    cc = np.clip(cc, 0, cols - 1)
+
+    def walled(r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
+        r0 = np.clip(r0, 0, rows)[:, None]
+        r1 = np.clip(r1, 0, rows)[:, None]
+        return run[r1, cc] - run[r0, cc] > 0
+
+    both = walled(er - side - 1, er + 1) & walled(b, b + side + 2) & inside
+    return both.mean(axis=1) >= 0.6
+
+
+def _add_hall_seeds(seeds: np.ndarray, free: np.ndarray, furniture: np.ndarray,
+                    clearance: np.ndarray, res: float, cfg: RoomConfig) -> np.ndarray:
+    """Seeds for hallways too narrow to hold floor farther than half a door's width from
+    their walls (1.1 to 1.3 m wide): the floor with ``hall_half_width`` of clearance that
+    neither a room's seed nor its furniture standing that far from the walls reaches into,
+    kept where it runs at least ``min_hall_length``. A doorway is as narrow but only a
+    wall's thickness long, so it seeds nothing; the floor left between a room's furniture
+    and its wall is narrow because of the furniture, not the walls, so it seeds nothing."""
+    grow = cfg.door_half_width - cfg.hall_half_width + res
+    body = (seeds > 0) | (furniture & (clearance > cfg.door_half_width))
+    near = ndimage.distance_transform_edt(~body) * res <= grow if body.any() else \
+        np.zeros(seeds.shape, dtype=bool)
+    strips, n = ndimage.label(free & (clearance > cfg.hall_half_width) & ~near)
+    if n == 0:
+        return seeds
+    out = seeds.copy()
+    label = int(seeds.max())
+    for k, box in enumerate(ndimage.find_objects(strips), start=1):
+        length = max(box[0].stop - box[0].start, box[1].stop - box[1].start) * res
+        if length < cfg.min_hall_length:
+            continue
+        label += 1
+        out[box][strips[box] == k] = label
+    return out
+
+
+def room_extent(labels: np.ndarray, furniture: np.ndarray, walls: np.ndarray,
+                unknown: np.ndarray | None = None) -> np.ndarray:
     """Each room's free floor grown over the ``furniture`` cells it touches, nearest room
     first, never across a wall or unknown space (so a bed against a wall stays in its own
     room, however near the next room's floor lies behind the wall); then over the walls
     round it, which the rooms on either side share out, so that an outline reaches the
-    middle of its walls as a floor plan's does, a wardrobe taken for wall included."""
+    middle of its walls as a floor plan's does, a wardrobe taken for wall included; then
+    over the ``unknown`` pockets the rooms enclose (the floor behind a bed or a wardrobe
+    that no sensor saw)."""
     flat = np.zeros(labels.shape, dtype=np.uint8)
     grown = watershed(flat, markers=labels, mask=(labels > 0) | furniture, connectivity=1)
-    return watershed(flat, markers=grown, mask=(grown > 0) | walls,
-                     connectivity=1).astype(np.int32)
+    extent = watershed(flat, markers=grown, mask=(grown > 0) | walls, connectivity=1)
+    if unknown is not None:
+        holes = ndimage.binary_fill_holes(extent > 0) & (extent == 0) & unknown
+        if holes.any():
+            extent = watershed(flat, markers=extent, mask=(extent > 0) | holes,
+                               connectivity=1)
+    return extent.astype(np.int32)
 
 
 def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
