@@ -8,7 +8,7 @@ polygon IoU of each found room's outline against the room's own polygon, floor u
 furniture included (what a room is to its walls).
 
 Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10] [--workers 2]
-[--style realistic]``.
+[--style realistic] [--open-plans]``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ from shapely.geometry import Polygon
 
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import map_tour
-from sysnav.scene.builder import SceneGraphBuilder
+from sysnav.scene.builder import SceneConfig, SceneGraphBuilder
+from sysnav.scene.rooms import RoomConfig
 from sysnav.sim.generator import generate_world
 from sysnav.sim.raster import draw
 
@@ -51,16 +52,19 @@ def _polygon_match(truth: dict[str, Polygon], pred: dict[str, Polygon]) -> dict[
     return out
 
 
-def evaluate(kind: str, seed: int, style: str = "procedural") -> dict:
+def evaluate(kind: str, seed: int, style: str = "procedural", open_plans: bool = False
+             ) -> dict:
     """One full-coverage tour, scored against the world's rooms and doors.
 
     Open plans are rooms joined by a wide opening (a living room, kitchen and dining room
     with no wall between them, only stubs at the ends). No wall divides them, so they are
     one space to a wall-based segmentation; they are scored apart: as rooms, and as one
-    space per connected open plan (the union of its rooms)."""
+    space per connected open plan (the union of its rooms). ``open_plans`` turns on the
+    segmentation's lines across open plans and its narrow-hallway seeds."""
     world = generate_world(kind, seed, 40 if kind == "building" else None,
                            style if kind == "apartment" else "procedural")
-    builder = SceneGraphBuilder()
+    builder = SceneGraphBuilder(SceneConfig(rooms=RoomConfig(open_plan_lines=open_plans,
+                                                             hallway_seeds=open_plans)))
     update_ms = []
     for k, occ, obs in map_tour(world, get_embodiment("wheeled"), seed):
         if k % 20 == 0:
@@ -143,6 +147,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--style", default="procedural", choices=["procedural", "realistic"],
                     help="the apartments' generator style")
+    ap.add_argument("--open-plans", action="store_true",
+                    help="lines across open plans and narrow-hallway seeds (off by default)")
     args = ap.parse_args()
     for kind, n in (("apartment", args.apartments), ("building", args.buildings)):
         if n == 0:
@@ -152,7 +158,8 @@ def main() -> None:
         t0 = time.perf_counter()
         seeds = [args.seed + k for k in range(n)]
         with ProcessPoolExecutor(args.workers) as pool:
-            for r in pool.map(evaluate, [kind] * n, seeds, [args.style] * n):
+            for r in pool.map(evaluate, [kind] * n, seeds, [args.style] * n,
+                              [args.open_plans] * n):
                 ms += r.pop("update_ms")
                 for key, v in r.items():
                     tot[key] = tot.get(key, 0) + v

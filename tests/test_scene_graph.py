@@ -301,8 +301,12 @@ def test_an_open_kitchen_and_a_narrow_hallway_are_rooms_of_their_own():
     import shapely
     from shapely.geometry import Polygon
 
+    from sysnav.scene.builder import SceneConfig
+    from sysnav.scene.rooms import RoomConfig
+
     world = open_plan_home()
-    builder = SceneGraphBuilder()
+    builder = SceneGraphBuilder(SceneConfig(rooms=RoomConfig(open_plan_lines=True,
+                                                             hallway_seeds=True)))
     for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
         pass
     builder.update_rooms(occ, obs.t)
@@ -332,7 +336,8 @@ def test_corridors_meeting_at_a_corner_stay_one_room():
     world = corridor_corner()
     counts = {}
     for depth in (RoomConfig().corridor_depth, 0.0):
-        builder = SceneGraphBuilder(SceneConfig(rooms=RoomConfig(corridor_depth=depth)))
+        rooms = RoomConfig(open_plan_lines=True, hallway_seeds=True, corridor_depth=depth)
+        builder = SceneGraphBuilder(SceneConfig(rooms=rooms))
         for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
             pass
         builder.update_rooms(occ, obs.t)
@@ -346,3 +351,6 @@ def test_corridors_meeting_at_a_corner_stay_one_room():
                 floor &= occ.free()
                 assert (mask & floor).sum() >= 0.9 * floor.sum() > 0
     assert counts == {RoomConfig().corridor_depth: 1, 0.0: 2}
+    builder = SceneGraphBuilder()
+    builder.update_rooms(occ, obs.t)
+    assert len(builder.graph.rooms) == 1

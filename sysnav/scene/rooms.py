@@ -40,6 +40,9 @@ class RoomConfig:
     door_half_width: float = 0.5
     min_room_area: float = 1.0
     min_seed_area: float = 0.75
+    # Off by default: better rooms in homes, but they cost SR in buildings (README, "Rooms").
+    open_plan_lines: bool = False
+    hallway_seeds: bool = False
     hall_half_width: float = 0.35
     min_hall_length: float = 2.0
     max_opening: float = 4.5
@@ -73,7 +76,8 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
                   cfg: RoomConfig = RoomConfig()) -> Segmentation:
     res = grid.resolution
     walls = wall_mask(occupied, top, res, cfg)
-    walls = walls | opening_lines(walls, free, occupied, res, cfg)
+    if cfg.open_plan_lines:
+        walls = walls | opening_lines(walls, free, occupied, res, cfg)
     clearance = ndimage.distance_transform_edt(~walls) * res
     seeds, n = ndimage.label(free & (clearance > cfg.door_half_width))
     if n:
@@ -81,7 +85,8 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
                                    index=np.arange(1, n + 1)) * res ** 2
         keep = np.flatnonzero(sizes >= cfg.min_seed_area) + 1
         seeds = np.where(np.isin(seeds, keep), seeds, 0)
-    seeds = _add_hall_seeds(seeds, free, occupied & ~walls, clearance, res, cfg)
+    if cfg.hallway_seeds:
+        seeds = _add_hall_seeds(seeds, free, occupied & ~walls, clearance, res, cfg)
     if not seeds.any():
         empty = np.zeros(free.shape, dtype=np.int32)
         return Segmentation(empty, {}, empty)
