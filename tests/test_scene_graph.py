@@ -334,12 +334,12 @@ def test_corridors_meeting_at_a_corner_stay_one_room():
     from sysnav.scene.rooms import RoomConfig
 
     world = corridor_corner()
+    for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
+        pass
     counts = {}
     for depth in (RoomConfig().corridor_depth, 0.0):
         rooms = RoomConfig(open_plan_lines=True, hallway_seeds=True, corridor_depth=depth)
         builder = SceneGraphBuilder(SceneConfig(rooms=rooms))
-        for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
-            pass
         builder.update_rooms(occ, obs.t)
         counts[depth] = len(builder.graph.rooms)
         if depth:

@@ -6,10 +6,11 @@ its foot), or occupied cells in long straight runs (a morphological opening with
 elements, the grid form of fitting planes to wall points) that stand taller than furniture.
 Where two pieces of wall in one line end free, facing each other across an opening, the
 line a floor plan would draw between them counts as wall too (a kitchen open to the living
-room), unless walls run on behind it (corridors meeting at a corner stay one). Dilating the
-walls by more than half a door's width cuts the free space at every doorway; each remaining
-connected component seeds a room, as does a long strip of floor down a hallway too narrow
-to keep any floor that far from its walls, and the seeds grow back over all free space.
+room), unless walls run on behind it (corridors meeting at a corner stay one); off by
+default (``open_plan_lines``). Dilating the walls by more than half a door's width cuts the
+free space at every doorway; each remaining connected component seeds a room, as may
+(``hallway_seeds``, off by default) a long strip of floor down a hallway too narrow to keep
+any floor that far from its walls, and the seeds grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
 kept as the map grows by matching each new segmentation to the previous rooms by overlap.
 
@@ -160,25 +161,25 @@ def _opening_lines_along(walls: np.ndarray, free: np.ndarray, occupied: np.ndarr
     in_known = n_known[b - 1, ec] - n_known[er, ec]
     ok = (in_known == gap) & (2 * in_free >= gap)
     er, ec, b = er[ok], ec[ok], b[ok]
-    ok = ~(_channel(walls, er, b, ec, 1, side, res, cfg) |
-           _channel(walls, er, b, ec, -1, side, res, cfg))
+    n_wall = np.vstack([np.zeros((1, cols), dtype=np.int32), np.cumsum(walls, axis=0)])
+    ok = ~(_channel(n_wall, er, b, ec, 1, side, res, cfg) |
+           _channel(n_wall, er, b, ec, -1, side, res, cfg))
     mark = np.zeros((rows + 1, cols), dtype=np.int32)
     np.add.at(mark, (er[ok] + 1, ec[ok]), 1)
     np.add.at(mark, (b[ok], ec[ok]), -1)
     return np.cumsum(mark[:-1], axis=0) > 0
 
 
-def _channel(walls: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, step: int,
+def _channel(n_wall: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, step: int,
              side: int, res: float, cfg: RoomConfig) -> np.ndarray:
     """Whether, on the ``step`` side of each gap (rows ``er`` + 1 to ``b`` - 1 of column
     ``ec``), walls run on at both of its ends for most of ``corridor_depth``: a corridor,
     which goes on past the opening (a ring's corridors meeting at a corner), where a
-    kitchen's walls stop at its back wall."""
+    kitchen's walls stop at its back wall. ``n_wall[r, c]``: wall cells above row ``r``."""
     depth = int(cfg.corridor_depth / res)
     if len(er) == 0 or depth == 0:
         return np.zeros(len(er), dtype=bool)
-    rows, cols = walls.shape
-    run = np.vstack([np.zeros((1, cols), dtype=np.int32), np.cumsum(walls, axis=0)])
+    rows, cols = n_wall.shape[0] - 1, n_wall.shape[1]
     cc = ec[:, None] + step * np.arange(1, depth + 1)[None, :]
     inside = (cc >= 0) & (cc < cols)
     cc = np.clip(cc, 0, cols - 1)
@@ -186,7 +187,7 @@ def _channel(walls: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, s
     def walled(r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
         r0 = np.clip(r0, 0, rows)[:, None]
         r1 = np.clip(r1, 0, rows)[:, None]
-        return run[r1, cc] - run[r0, cc] > 0
+        return n_wall[r1, cc] - n_wall[r0, cc] > 0
 
     both = walled(er - side - 1, er + 1) & walled(b, b + side + 2) & inside
     return both.mean(axis=1) >= 0.6
@@ -219,7 +220,7 @@ def _add_hall_seeds(seeds: np.ndarray, free: np.ndarray, furniture: np.ndarray,
 
 
 def room_extent(labels: np.ndarray, furniture: np.ndarray, walls: np.ndarray,
-                unknown: np.ndarray | None = None) -> np.ndarray:
+                unknown: np.ndarray) -> np.ndarray:
     """Each room's free floor grown over the ``furniture`` cells it touches, nearest room
     first, never across a wall or unknown space (so a bed against a wall stays in its own
     room, however near the next room's floor lies behind the wall); then over the walls
@@ -230,11 +231,9 @@ def room_extent(labels: np.ndarray, furniture: np.ndarray, walls: np.ndarray,
     flat = np.zeros(labels.shape, dtype=np.uint8)
     grown = watershed(flat, markers=labels, mask=(labels > 0) | furniture, connectivity=1)
     extent = watershed(flat, markers=grown, mask=(grown > 0) | walls, connectivity=1)
-    if unknown is not None:
-        holes = ndimage.binary_fill_holes(extent > 0) & (extent == 0) & unknown
-        if holes.any():
-            extent = watershed(flat, markers=extent, mask=(extent > 0) | holes,
-                               connectivity=1)
+    holes = ndimage.binary_fill_holes(extent > 0) & (extent == 0) & unknown
+    if holes.any():
+        extent = watershed(flat, markers=extent, mask=(extent > 0) | holes, connectivity=1)
     return extent.astype(np.int32)
 
 
