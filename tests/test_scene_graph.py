@@ -326,10 +326,9 @@ def test_an_open_kitchen_and_a_narrow_hallway_are_rooms_of_their_own():
 
 def test_corridors_meeting_at_a_corner_stay_one_room():
     """A ring building's corridors meet at corners through openings between wall stubs, as
-    an open kitchen meets its living room; drawn across, the line made each corridor a room
-    of its own, and the robot covered corridor after corridor (three fresh 40-room
-    buildings: SR 0.857 to 0.786). Behind such an opening the corridor's walls run on, so no
-    line is drawn: without that test (``corridor_depth`` 0) the corridors come out as two."""
+    an open kitchen meets its living room. Behind such an opening the corridor's walls run
+    on, so no line is drawn: without that check (``corridor_depth`` 0) the corridors come
+    out as two, and the default draws no line at all."""
     from sysnav.scene.builder import SceneConfig
     from sysnav.scene.rooms import RoomConfig
 
