@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from sysnav.eval.episodes import objects_near
 from sysnav.reasoning.protocol import (UNEXPLORED, AttributeValue, DecisionLog, EarlyStop,
@@ -56,7 +57,7 @@ class OracleReasoner:
                 return best
         return self.world.room_at(*room.centroid)
 
-    def _covers(self, area, rid: str) -> bool:
+    def _covers(self, area: BaseGeometry, rid: str) -> bool:
         """Whether the agent's floor ``area`` (a shapely geometry) overlaps world room
         ``rid`` by a third of it, or 1 m2."""
         room = self._rooms.get(rid)

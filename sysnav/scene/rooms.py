@@ -41,7 +41,8 @@ class RoomConfig:
     door_half_width: float = 0.5
     min_room_area: float = 1.0
     min_seed_area: float = 0.75
-    # Off by default: better rooms in homes, but they cost SR in buildings (README, "Rooms").
+    # Off by default: better rooms in homes, but they cost SR in buildings (README, "Open
+    # plans and narrow hallways").
     open_plan_lines: bool = False
     hallway_seeds: bool = False
     hall_half_width: float = 0.35
