@@ -353,3 +353,42 @@ def test_corridors_meeting_at_a_corner_stay_one_room():
     builder = SceneGraphBuilder()
     builder.update_rooms(occ, obs.t)
     assert len(builder.graph.rooms) == 1
+
+
+def _opening_map(behind: str) -> tuple[np.ndarray, np.ndarray]:
+    """A 0.1 m map of a room whose wall (row 20) has a 1.8 m opening between free wall ends
+    (columns 20 to 37); behind it a channel as wide, its walls (columns 16 and 41) and floor
+    as ``behind`` says: ``corridor`` (8 m on, all seen), ``half-seen`` (a corridor seen for
+    its first metre), ``kitchen`` (a back wall 2.5 m in), ``kitchen-row`` (the same, with
+    the next room's walls running on in line behind the back wall)."""
+    free = np.zeros((110, 60), dtype=bool)
+    walls = np.zeros_like(free)
+    free[:20] = True
+    walls[20] = True
+    walls[20, 20:38] = False
+    free[20, 20:38] = True
+    end = {"corridor": 100, "half-seen": 30, "kitchen": 45, "kitchen-row": 45}[behind]
+    walls[21:end, 16] = walls[21:end, 41] = True
+    free[21:end, 17:41] = True
+    if behind.startswith("kitchen"):
+        walls[end, 16:42] = True
+        free[end:, :] = False
+    if behind == "kitchen-row":
+        walls[end:100, 16] = walls[end:100, 41] = True
+        free[end + 1:100, 17:41] = True
+    return walls, free
+
+
+@pytest.mark.parametrize("behind, line", [("corridor", False), ("half-seen", False),
+                                          ("kitchen", True), ("kitchen-row", True)])
+def test_an_opening_gets_a_line_only_when_what_lies_behind_is_seen_to_be_a_room(behind, line):
+    """Before the corridor's walls behind an opening are seen, a line across the opening
+    would part the corridor, so unseen floor behind an opening counts as corridor; a
+    kitchen's back wall ends the channel, however the walls of the rooms behind it run on
+    (the previous rule drew a line over the half-seen corridor and none for that kitchen)."""
+    from sysnav.scene.rooms import RoomConfig, opening_lines
+
+    walls, free = _opening_map(behind)
+    drawn = opening_lines(walls, free, walls, 0.1, RoomConfig(open_plan_lines=True))
+    assert drawn[20, 20:38].all() == line
+    assert drawn.sum() == (18 if line else 0)

@@ -6,11 +6,12 @@ its foot), or occupied cells in long straight runs (a morphological opening with
 elements, the grid form of fitting planes to wall points) that stand taller than furniture.
 Where two pieces of wall in one line end free, facing each other across an opening, the
 line a floor plan would draw between them counts as wall too (a kitchen open to the living
-room), unless walls run on behind it (corridors meeting at a corner stay one); off by
-default (``open_plan_lines``). Dilating the walls by more than half a door's width cuts the
-free space at every doorway; each remaining connected component seeds a room, as may
-(``hallway_seeds``, off by default) a long strip of floor down a hallway too narrow to keep
-any floor that far from its walls, and the seeds grow back over all free space.
+room), unless walls run on behind it (corridors meeting at a corner stay one) or the floor
+behind it is not seen yet; off by default (``open_plan_lines``). Dilating the walls by
+more than half a door's width cuts the free space at every doorway; each remaining
+connected component seeds a room, as may (``hallway_seeds``, off by default) a long strip
+of floor down a hallway too narrow to keep any floor that far from its walls, and the seeds
+grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
 kept as the map grows by matching each new segmentation to the previous rooms by overlap.
 
@@ -126,8 +127,8 @@ def opening_lines(walls: np.ndarray, free: np.ndarray, occupied: np.ndarray, res
     to ``max_opening`` apart over known floor, most of it free (a plant may stand in it).
     A kitchen open to the living room is told from it by such a line; a wall ending in a
     corner or a T-junction (the walls between rooms along a corridor) has no free end, and
-    an opening with a corridor behind it (``_channel``) gets no line, so corridors are not
-    cut up."""
+    an opening with a corridor, or floor not seen yet, behind it (``_channel``) gets no line,
+    so corridors are not cut up."""
     return _opening_lines_along(walls, free, occupied, res, cfg) | \
         _opening_lines_along(walls.T, free.T, occupied.T, res, cfg).T
 
@@ -162,21 +163,26 @@ def _opening_lines_along(walls: np.ndarray, free: np.ndarray, occupied: np.ndarr
     in_known = n_known[b - 1, ec] - n_known[er, ec]
     ok = (in_known == gap) & (2 * in_free >= gap)
     er, ec, b = er[ok], ec[ok], b[ok]
-    n_wall = np.vstack([np.zeros((1, cols), dtype=np.int32), np.cumsum(walls, axis=0)])
-    ok = ~(_channel(n_wall, er, b, ec, 1, side, res, cfg) |
-           _channel(n_wall, er, b, ec, -1, side, res, cfg))
+    zero = np.zeros((1, cols), dtype=np.int32)
+    n_wall = np.vstack([zero, np.cumsum(walls, axis=0)])
+    n_unknown = np.vstack([zero, np.cumsum(~free & ~occupied, axis=0)])
+    ok = ~(_channel(n_wall, n_unknown, er, b, ec, 1, side, res, cfg) |
+           _channel(n_wall, n_unknown, er, b, ec, -1, side, res, cfg))
     mark = np.zeros((rows + 1, cols), dtype=np.int32)
     np.add.at(mark, (er[ok] + 1, ec[ok]), 1)
     np.add.at(mark, (b[ok], ec[ok]), -1)
     return np.cumsum(mark[:-1], axis=0) > 0
 
 
-def _channel(n_wall: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, step: int,
-             side: int, res: float, cfg: RoomConfig) -> np.ndarray:
+def _channel(n_wall: np.ndarray, n_unknown: np.ndarray, er: np.ndarray, b: np.ndarray,
+             ec: np.ndarray, step: int, side: int, res: float, cfg: RoomConfig) -> np.ndarray:
     """Whether, on the ``step`` side of each gap (rows ``er`` + 1 to ``b`` - 1 of column
-    ``ec``), walls run on at both of its ends for most of ``corridor_depth``: a corridor,
-    which goes on past the opening (a ring's corridors meeting at a corner), where a
-    kitchen's walls stop at its back wall. ``n_wall[r, c]``: wall cells above row ``r``."""
+    ``ec``), a channel as wide as the gap runs on for most of ``corridor_depth``: a corridor
+    (a ring's corridors meeting at a corner), where a kitchen's walls stop at its back wall.
+    A column is channel where walls stand at both ends of the gap, or where the floor across
+    it is not seen yet (on a half-mapped map a corridor's walls are not seen either, and a
+    line drawn then parts the corridor); the channel ends at the first wall across it.
+    ``n_wall[r, c]`` and ``n_unknown[r, c]``: wall and unseen cells above row ``r``."""
     depth = int(cfg.corridor_depth / res)
     if len(er) == 0 or depth == 0:
         return np.zeros(len(er), dtype=bool)
@@ -185,13 +191,16 @@ def _channel(n_wall: np.ndarray, er: np.ndarray, b: np.ndarray, ec: np.ndarray, 
     inside = (cc >= 0) & (cc < cols)
     cc = np.clip(cc, 0, cols - 1)
 
-    def walled(r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
+    def count(n: np.ndarray, r0: np.ndarray, r1: np.ndarray) -> np.ndarray:
         r0 = np.clip(r0, 0, rows)[:, None]
         r1 = np.clip(r1, 0, rows)[:, None]
-        return n_wall[r1, cc] - n_wall[r0, cc] > 0
+        return n[r1, cc] - n[r0, cc]
 
-    both = walled(er - side - 1, er + 1) & walled(b, b + side + 2) & inside
-    return both.mean(axis=1) >= 0.6
+    gap = (b - er - 1)[:, None]
+    both = (count(n_wall, er - side - 1, er + 1) > 0) & (count(n_wall, b, b + side + 2) > 0)
+    unseen = 2 * count(n_unknown, er + 1, b) >= gap
+    closed = np.maximum.accumulate(2 * count(n_wall, er + 1, b) >= gap, axis=1)
+    return ((both | unseen) & inside & ~closed).mean(axis=1) >= 0.6
 
 
 def _add_hall_seeds(seeds: np.ndarray, free: np.ndarray, furniture: np.ndarray,
