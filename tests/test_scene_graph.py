@@ -392,3 +392,19 @@ def test_an_opening_gets_a_line_only_when_what_lies_behind_is_seen_to_be_a_room(
     drawn = opening_lines(walls, free, walls, 0.1, RoomConfig(open_plan_lines=True))
     assert drawn[20, 20:38].all() == line
     assert drawn.sum() == (18 if line else 0)
+
+
+def test_a_room_behind_a_door_too_narrow_for_the_tours_margin_is_still_toured():
+    """The scene-graph measure's tours keep 10 cm more clearance than the robot needs; a
+    room behind a door that leaves less (a bathroom behind a narrow door) was never
+    visited, so its rooms counted as missed by the segmentation. Such a room is now toured
+    as close as the robot fits: the robot stands in both rooms, and both are found."""
+    world = two_rooms_world(door_width=0.75)
+    body = get_embodiment("wheeled")
+    xs = []
+    for _, occ, obs in map_tour(world, body, 0):
+        xs.append(obs.pose.x)
+    assert min(xs) < 4.5 and max(xs) > 5.5
+    builder = SceneGraphBuilder()
+    builder.update_rooms(occ, obs.t)
+    assert len(builder.graph.rooms) == 2

@@ -19,14 +19,14 @@ def l_corridor(thickness: float = 0.12) -> World:
     return World("L", [Room("room_0", "corridor", poly)], walls, [], [], 2.6)
 
 
-def two_rooms_world() -> World:
+def two_rooms_world(door_width: float = 0.9) -> World:
     """A living room and a bedroom joined by a door, with objects for constraint goals."""
     rooms = [Room("room_0", "living_room", [(0, 0), (5, 0), (5, 5), (0, 5)]),
              Room("room_1", "bedroom", [(5, 0), (10, 0), (10, 5), (5, 5)])]
     t = 0.12
     walls = [Wall((0, 0), (10, 0), t), Wall((10, 0), (10, 5), t), Wall((10, 5), (0, 5), t),
              Wall((0, 5), (0, 0), t), Wall((5, 0), (5, 5), t)]
-    doors = [Door((5.0, 2.5), 0.9, 2.05, 1.5708, ["room_0", "room_1"])]
+    doors = [Door((5.0, 2.5), door_width, 2.05, 1.5708, ["room_0", "room_1"])]
 
     def o(i, cat, c, size, colour, room, support=None):
         z = c[2] if len(c) == 3 else size[2] / 2

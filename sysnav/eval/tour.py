@@ -47,27 +47,39 @@ def descend(field: np.ndarray, start: tuple[int, int], max_steps: int = 100000
 def room_tour(world: World, body: Embodiment, rng: np.random.Generator, spacing: float = 0.08,
               trav: Traversability | None = None) -> list[tuple[float, float, float]]:
     """Poses (x, y, yaw) along truth shortest paths visiting the most open cell of each room,
-    kept 10 cm further from obstacles than the robot needs."""
+    kept 10 cm further from obstacles than the robot needs; a room that cannot be reached
+    so (a bathroom behind a narrow door and a cabinet) is visited as close as the robot
+    fits, on the legs to and from it."""
     trav = trav or traversability(world, body.radius + 0.1, 0.1, body.height, body.step_height)
     main = trav.largest_component()
-    goals = []
+    tight: Traversability | None = None
+    tight_main = main
+    goals: list[tuple[tuple[int, int], bool]] = []
     for room in world.rooms:
         mask = np.zeros(trav.grid.shape, dtype=bool)
         draw(mask, trav.grid, room.shape)
-        cand = mask & main
+        cand, src = mask & main, trav
+        if not cand.any():
+            if tight is None:
+                tight = traversability(world, body.radius, trav.grid.resolution, body.height,
+                                       body.step_height)
+                tight_main = tight.largest_component()
+            cand, src = mask & tight_main, tight
         if cand.any():
-            clear = np.where(cand, trav.clearance, -1)
-            goals.append(np.unravel_index(int(np.argmax(clear)), clear.shape))
+            clear = np.where(cand, src.clearance, -1)
+            cell = np.unravel_index(int(np.argmax(clear)), clear.shape)
+            goals.append(((int(cell[0]), int(cell[1])), src is tight))
     order = [goals.pop(int(rng.integers(len(goals))))]
     while goals:
-        cur = np.array(order[-1])
-        k = int(np.argmin([np.hypot(*(np.array(g) - cur)) for g in goals]))
+        cur = np.array(order[-1][0])
+        k = int(np.argmin([np.hypot(*(np.array(g) - cur)) for g, _ in goals]))
         order.append(goals.pop(k))
-    cells: list[tuple[int, int]] = [tuple(order[0])]
-    for a, b in zip(order, order[1:]):
+    cells: list[tuple[int, int]] = [order[0][0]]
+    for (a, a_tight), (b, b_tight) in zip(order, order[1:]):
         src = np.zeros(trav.grid.shape, dtype=bool)
         src[b] = True
-        field = geodesic_field(trav, src)
+        field = geodesic_field(tight if (a_tight or b_tight) and tight is not None else trav,
+                               src)
         if not np.isfinite(field[a]):
             continue
         cells += descend(field, tuple(a))[1:]
