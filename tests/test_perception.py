@@ -363,3 +363,43 @@ def test_a_cameras_4k_panorama_is_worked_on_at_1024_and_kept_whole_for_the_detec
     assert crop.shape == (10, 3, 3) and inst is None and crop[0, 0, 0] == 200
     same, _, none = working_image(small, d, 1024)
     assert same is small and none is None
+
+
+def _tv_and_picture(gap: float, preset: str, by_centre: bool) -> list:
+    """The tv and picture instances after a robot drives up to a TV on its stand with a
+    picture hung ``gap`` above it."""
+    tv = WorldObject("obj_0", "tv_monitor", (5.7, 2.0, 0.85), (0.09, 1.0, 0.6), 0.0, "gray",
+                     {}, "room_0")
+    pic = WorldObject("obj_1", "picture", (5.95, 2.0, 1.5 + gap), (0.04, 0.7, 0.7), 0.0,
+                      "blue", {}, "room_0")
+    stand = WorldObject("obj_2", "tv_stand", (5.7, 2.0, 0.25), (0.45, 1.2, 0.5), 0.0,
+                        "brown", {}, "room_0")
+    world = box_room(6.0, 4.0, objects=[tv, pic, stand])
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body, SimConfig(panorama_period=0.1))
+    perc = Perception(body, SimDetector(world, scene.mesh, preset, seed=1), ["tv_monitor"],
+                      fusion_config=FusionConfig(confusable_by_centre=by_centre))
+    obs = sim.reset(Pose(2.5, 2.0, 0.0, 0.0))
+    for k in range(12):
+        perc.update(obs)
+        obs = sim.place(Pose(2.5 + 0.2 * k, 2.0, 0.0, 0.0))
+    return sorted((o for o in perc.fusion.instances.values()
+                   if set(o.labels) & {"tv_monitor", "picture"}), key=lambda o: o.center[2])
+
+
+def test_a_picture_hung_just_above_a_tv_is_kept_apart_from_it_by_centres():
+    """A picture 2 cm above a TV's top: its box touches the TV's, so by the boxes its
+    detections join the TV's instance and all but outvote the TV (in an `apartment-6`
+    episode they did, and the robot rejected the TV at arm's length as a picture). Joined
+    by centres, confusable labels keep to their own objects, while the detector's own
+    confusions (the hard preset's TV seen as a picture) still join the TV."""
+    joined = _tv_and_picture(0.02, "ideal", by_centre=False)
+    assert len(joined) == 1 and set(joined[0].labels) == {"tv_monitor", "picture"}
+    tv, picture = _tv_and_picture(0.02, "ideal", by_centre=True)
+    assert set(tv.labels) == {"tv_monitor"} and tv.center[2] < 1.0
+    assert picture.category == "picture" and "tv_monitor" not in picture.labels
+    confused = _tv_and_picture(0.6, "hard", by_centre=True)
+    tv = confused[0]
+    assert tv.category == "tv_monitor" and tv.labels.get("picture", 0.0) > 0
+    assert all(o.center[2] > 1.5 for o in confused[1:])

@@ -36,6 +36,9 @@ class FusionConfig:
     check_range: float = 5.0
     floor_clearance: float = 0.06
     fallback_pixels: int = 200
+    # Off by default until the baselines' rows are rerun with it (README, "Confusable
+    # neighbours kept apart").
+    confusable_by_centre: bool = False
 
 
 @dataclass
@@ -250,6 +253,12 @@ class InstanceFusion:
         return list(dict.fromkeys(changed))
 
     def _match(self, category: str, lo: np.ndarray, hi: np.ndarray) -> ObjectInstance | None:
+        """The instance a detection adds to: the nearest of its category or a confusable one
+        whose centre is within ``merge_distance`` or whose box is within ``merge_gap``. With
+        ``confusable_by_centre``, a detection labelled otherwise than the instance is (a
+        confusable label) joins it by the centres alone: a detector's confused label sits on
+        the object's own box, while a picture hung above a TV only touches the TV's box, and
+        joined to it outvoted the TV before the robot got there."""
         cfg = self.config
         best, best_d = None, np.inf
         c = (lo + hi) / 2
@@ -257,8 +266,10 @@ class InstanceFusion:
             if not any(confusable(category, k) for k in inst.labels):
                 continue
             d = float(np.linalg.norm(inst.center - c))
-            gap = _box_gap(lo, hi, inst.lo, inst.hi)
-            if (gap <= cfg.merge_gap or d <= cfg.merge_distance) and d < best_d:
+            near = d <= cfg.merge_distance
+            if not near and (category == inst.category or not cfg.confusable_by_centre):
+                near = _box_gap(lo, hi, inst.lo, inst.hi) <= cfg.merge_gap
+            if near and d < best_d:
                 best, best_d = inst, d
         return best
 
