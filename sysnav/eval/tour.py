@@ -78,8 +78,8 @@ def room_tour(world: World, body: Embodiment, rng: np.random.Generator, spacing:
     for (a, a_tight), (b, b_tight) in zip(order, order[1:]):
         src = np.zeros(trav.grid.shape, dtype=bool)
         src[b] = True
-        field = geodesic_field(tight if (a_tight or b_tight) and tight is not None else trav,
-                               src)
+        leg = tight if tight is not None and (a_tight or b_tight) else trav
+        field = geodesic_field(leg, src)
         if not np.isfinite(field[a]):
             continue
         cells += descend(field, tuple(a))[1:]

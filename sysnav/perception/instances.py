@@ -36,8 +36,8 @@ class FusionConfig:
     check_range: float = 5.0
     floor_clearance: float = 0.06
     fallback_pixels: int = 200
-    # Off by default until the baselines' rows are rerun with it (README, "Confusable
-    # neighbours kept apart").
+    # Off by default: it cost the frontier agent an episode in habitat-profile, not yet
+    # traced (README, "Confusable neighbours kept apart").
     confusable_by_centre: bool = False
 
 
