@@ -156,25 +156,25 @@ def _opening_lines_along(walls: np.ndarray, free: np.ndarray, occupied: np.ndarr
     ok = (gap <= int(cfg.max_opening / res)) & (run[er, ec] >= side) & (back[b, ec] >= side) \
         & open_across[er, ec] & open_across[b, ec]
     er, ec, b, gap = er[ok], ec[ok], b[ok], gap[ok]
-    # Over the gap: all of it known floor, most of it free.
-    n_free = np.cumsum(free, axis=0)
-    n_known = np.cumsum(free | occupied, axis=0)
-    in_free = n_free[b - 1, ec] - n_free[er, ec]
-    in_known = n_known[b - 1, ec] - n_known[er, ec]
+    # Cells of each kind above row r, per column (row 0: none).
+    zero = np.zeros((1, cols), dtype=np.int32)
+    n_free = np.vstack([zero, np.cumsum(free, axis=0)])
+    n_known = np.vstack([zero, np.cumsum(free | occupied, axis=0)])
+    n_wall = np.vstack([zero, np.cumsum(walls, axis=0)])
+    # Over the gap (rows er + 1 to b - 1): all of it known floor, most of it free.
+    in_free = n_free[b, ec] - n_free[er + 1, ec]
+    in_known = n_known[b, ec] - n_known[er + 1, ec]
     ok = (in_known == gap) & (2 * in_free >= gap)
     er, ec, b = er[ok], ec[ok], b[ok]
-    zero = np.zeros((1, cols), dtype=np.int32)
-    n_wall = np.vstack([zero, np.cumsum(walls, axis=0)])
-    n_unknown = np.vstack([zero, np.cumsum(~free & ~occupied, axis=0)])
-    ok = ~(_channel(n_wall, n_unknown, er, b, ec, 1, side, res, cfg) |
-           _channel(n_wall, n_unknown, er, b, ec, -1, side, res, cfg))
+    ok = ~(_channel(n_wall, n_known, er, b, ec, 1, side, res, cfg) |
+           _channel(n_wall, n_known, er, b, ec, -1, side, res, cfg))
     mark = np.zeros((rows + 1, cols), dtype=np.int32)
     np.add.at(mark, (er[ok] + 1, ec[ok]), 1)
     np.add.at(mark, (b[ok], ec[ok]), -1)
     return np.cumsum(mark[:-1], axis=0) > 0
 
 
-def _channel(n_wall: np.ndarray, n_unknown: np.ndarray, er: np.ndarray, b: np.ndarray,
+def _channel(n_wall: np.ndarray, n_known: np.ndarray, er: np.ndarray, b: np.ndarray,
              ec: np.ndarray, step: int, side: int, res: float, cfg: RoomConfig) -> np.ndarray:
     """Whether, on the ``step`` side of each gap (rows ``er`` + 1 to ``b`` - 1 of column
     ``ec``), a channel as wide as the gap runs on for most of ``corridor_depth``: a corridor
@@ -182,7 +182,7 @@ def _channel(n_wall: np.ndarray, n_unknown: np.ndarray, er: np.ndarray, b: np.nd
     A column is channel where walls stand at both ends of the gap, or where the floor across
     it is not seen yet (on a half-mapped map a corridor's walls are not seen either, and a
     line drawn then parts the corridor); the channel ends at the first wall across it.
-    ``n_wall[r, c]`` and ``n_unknown[r, c]``: wall and unseen cells above row ``r``."""
+    ``n_wall[r, c]`` and ``n_known[r, c]``: wall and seen cells above row ``r``."""
     depth = int(cfg.corridor_depth / res)
     if len(er) == 0 or depth == 0:
         return np.zeros(len(er), dtype=bool)
@@ -198,7 +198,7 @@ def _channel(n_wall: np.ndarray, n_unknown: np.ndarray, er: np.ndarray, b: np.nd
 
     gap = (b - er - 1)[:, None]
     both = (count(n_wall, er - side - 1, er + 1) > 0) & (count(n_wall, b, b + side + 2) > 0)
-    unseen = 2 * count(n_unknown, er + 1, b) >= gap
+    unseen = 2 * (gap - count(n_known, er + 1, b)) >= gap
     closed = np.maximum.accumulate(2 * count(n_wall, er + 1, b) >= gap, axis=1)
     return ((both | unseen) & inside & ~closed).mean(axis=1) >= 0.6
 
