@@ -13,7 +13,7 @@ from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pipeline import Perception
 from sysnav.perception.projection import pixel_rays, project_to_panorama
 from sysnav.sim.sensors import PanoramaSpec, panorama_angles
-from sysnav.sim.sim_detector import SimDetector
+from sysnav.sim.sim_detector import DetectorNoise, SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
@@ -403,3 +403,28 @@ def test_a_picture_hung_just_above_a_tv_is_kept_apart_from_it_by_centres():
     tv = confused[0]
     assert tv.category == "tv_monitor" and tv.labels.get("picture", 0.0) > 0
     assert all(o.center[2] > 1.5 for o in confused[1:])
+
+
+def test_a_confused_label_on_part_of_a_long_sofa_joins_the_sofa_when_kept_apart_by_centres():
+    """Driving along a 2.8 m sofa, masks that keep one end only put a detection's centre more
+    than ``merge_distance`` from the sofa's; with the armchair label on such a detection, the
+    centres alone made it a second instance (in a `habitat-profile` episode, an armchair's
+    side labelled sofa became a sofa the robot stopped at). A box lying within the instance's
+    joins it."""
+    sofa = WorldObject("obj_0", "sofa", (3.0, 3.3, 0.45), (2.8, 0.9, 0.9), 0.0, "red", {},
+                       "room_0")
+    world = box_room(6.0, 4.0, objects=[sofa])
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    noise = DetectorNoise(confusion_rate=0.5, false_positives=0.0, max_mask_loss=0.6)
+    for seed in range(4):
+        sim = Simulator(scene, body, SimConfig(panorama_period=0.1))
+        perc = Perception(body, SimDetector(world, scene.mesh, noise, seed=seed),
+                          ["sofa", "armchair"],
+                          fusion_config=FusionConfig(confusable_by_centre=True))
+        obs = sim.reset(Pose(5.5, 2.2, 0.0, math.pi))
+        for k in range(15):
+            perc.update(obs)
+            obs = sim.place(Pose(5.5 - 0.3 * k, 2.2, 0.0, math.pi))
+        instances = list(perc.fusion.instances.values())
+        assert len(instances) == 1 and set(instances[0].labels) == {"sofa", "armchair"}

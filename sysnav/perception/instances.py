@@ -36,9 +36,9 @@ class FusionConfig:
     check_range: float = 5.0
     floor_clearance: float = 0.06
     fallback_pixels: int = 200
-    # Off by default: it cost the frontier agent an episode in habitat-profile, not yet
-    # traced (README, "Confusable neighbours kept apart").
-    confusable_by_centre: bool = False
+    # A detection labelled otherwise than the instance joins it by centres or containment,
+    # not by touching boxes (README, "Confusable neighbours kept apart").
+    confusable_by_centre: bool = True
 
 
 @dataclass
@@ -162,6 +162,17 @@ def _box_gap(lo1: np.ndarray, hi1: np.ndarray, lo2: np.ndarray, hi2: np.ndarray)
     return float(np.linalg.norm(d))
 
 
+def _box_inside(lo: np.ndarray, hi: np.ndarray, lo2: np.ndarray, hi2: np.ndarray,
+                pad: float, floor: float = 0.05) -> float:
+    """The least share, over the axes, of the first box's extent that lies within the second
+    box grown by ``pad`` (a flat side seen face-on counts as ``floor`` thick)."""
+    extent = np.maximum(hi - lo, floor)
+    centre = (lo + hi) / 2
+    overlap = (np.minimum(centre + extent / 2, hi2 + pad)
+               - np.maximum(centre - extent / 2, lo2 - pad))
+    return float(np.min(np.clip(overlap, 0.0, None) / extent))
+
+
 def clean_points(points: np.ndarray, ranges: np.ndarray, gap: float, min_points: int
                  ) -> np.ndarray:
     """The nearest range cluster holding enough points (foreground of the mask)."""
@@ -256,9 +267,10 @@ class InstanceFusion:
         """The instance a detection adds to: the nearest of its category or a confusable one
         whose centre is within ``merge_distance`` or whose box is within ``merge_gap``. With
         ``confusable_by_centre``, a detection labelled otherwise than the instance is (a
-        confusable label) joins it by the centres alone: a detector's confused label sits on
-        the object's own box, while a picture hung above a TV only touches the TV's box, and
-        joined to it outvoted the TV before the robot got there."""
+        confusable label) joins it by the centres or when at least half its box lies within
+        the instance's on every axis: a detector's confused label sits on the object's own
+        box, while a picture hung above a TV only touches the TV's box, and joined to it
+        outvoted the TV before the robot got there."""
         cfg = self.config
         best, best_d = None, np.inf
         c = (lo + hi) / 2
@@ -269,6 +281,8 @@ class InstanceFusion:
             near = d <= cfg.merge_distance
             if not near and (category == inst.category or not cfg.confusable_by_centre):
                 near = _box_gap(lo, hi, inst.lo, inst.hi) <= cfg.merge_gap
+            elif not near:
+                near = _box_inside(lo, hi, inst.lo, inst.hi, cfg.merge_gap) >= 0.5
             if near and d < best_d:
                 best, best_d = inst, d
         return best
