@@ -8,7 +8,7 @@ polygon IoU of each found room's outline against the room's own polygon, floor u
 furniture included (what a room is to its walls).
 
 Run: ``python scripts/scene_graph_eval.py [--apartments 100] [--buildings 10] [--workers 2]
-[--style realistic] [--open-plans]``.
+[--style realistic] [--open-plans auto|on|off]``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from sysnav.agents.config import SysNavConfig
 from sysnav.embodiments import get_embodiment
 from sysnav.eval.tour import map_tour
 from sysnav.scene.builder import SceneConfig, SceneGraphBuilder
@@ -52,19 +53,24 @@ def _polygon_match(truth: dict[str, Polygon], pred: dict[str, Polygon]) -> dict[
     return out
 
 
-def evaluate(kind: str, seed: int, style: str = "procedural", open_plans: bool = False
+def evaluate(kind: str, seed: int, style: str = "procedural", open_plans: str = "auto"
              ) -> dict:
     """One full-coverage tour, scored against the world's rooms and doors.
 
     Open plans are rooms joined by a wide opening (a living room, kitchen and dining room
     with no wall between them, only stubs at the ends). No wall divides them, so they are
     one space to a wall-based segmentation; they are scored apart: as rooms, and as one
-    space per connected open plan (the union of its rooms). ``open_plans`` turns on the
-    segmentation's lines across open plans and its narrow-hallway seeds."""
+    space per connected open plan (the union of its rooms). ``open_plans`` turns the
+    segmentation's lines across open plans and its narrow-hallway seeds on or off; ``auto``
+    is the agent's default, on in homes (apartments) and off in buildings."""
     world = generate_world(kind, seed, 40 if kind == "building" else None,
                            style if kind == "apartment" else "procedural")
-    builder = SceneGraphBuilder(SceneConfig(rooms=RoomConfig(open_plan_lines=open_plans,
-                                                             hallway_seeds=open_plans)))
+    if open_plans == "auto":
+        vocabulary = "building" if kind == "building" else "home"
+        rooms = SysNavConfig().for_vocabulary(vocabulary).scene.rooms
+    else:
+        rooms = RoomConfig(open_plan_lines=open_plans == "on", hallway_seeds=open_plans == "on")
+    builder = SceneGraphBuilder(SceneConfig(rooms=rooms))
     update_ms = []
     for k, occ, obs in map_tour(world, get_embodiment("wheeled"), seed):
         if k % 20 == 0:
@@ -147,8 +153,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--style", default="procedural", choices=["procedural", "realistic"],
                     help="the apartments' generator style")
-    ap.add_argument("--open-plans", action="store_true",
-                    help="lines across open plans and narrow-hallway seeds (off by default)")
+    ap.add_argument("--open-plans", choices=["auto", "on", "off"], default="auto",
+                    help="lines across open plans and narrow-hallway seeds: the agent's "
+                         "default (auto: on in apartments, off in buildings), or on or off")
     args = ap.parse_args()
     for kind, n in (("apartment", args.apartments), ("building", args.buildings)):
         if n == 0:

@@ -120,3 +120,25 @@ def test_a_hand_edited_run_json_with_a_bad_setting_exits_2_with_one_line(tmp_pat
     path.write_text(json.dumps(run))
     res = run_cli("eval", "--rerun", str(path), "--out", str(tmp_path / "o"))
     assert res.returncode == 2 and "unknown camera 'gopro'" in res.stderr, res.stderr
+
+
+@pytest.mark.parametrize("vocabulary, items, lines", [
+    ("home", [], True), ("building", [], False), ("any", [], False),
+    ("home", ["scene.rooms.open_plan_lines=false", "scene.rooms.hallway_seeds=false"], False),
+    ("building", ["scene.rooms.open_plan_lines=true", "scene.rooms.hallway_seeds=true"], True)])
+def test_open_plan_lines_follow_the_room_vocabulary_unless_set(vocabulary, items, lines):
+    """A home's kitchen open to its living room is segmented as two rooms; in a building the
+    same lines would part corridors, so what is not set follows the vocabulary, and what the
+    user sets is kept (the agent's scene-graph builder gets it)."""
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.eval.episodes import demo_episode
+
+    world, ep = demo_episode("wheeled")
+    cfg = SysNavConfig().with_overrides(items)
+    settings = EvalSettings(room_vocabulary=vocabulary, config=cfg)
+    parts = assemble(WorldScene(world), ep, settings, 0)
+    parts.agent.reset(parts.goal)
+    rooms = parts.agent.parts.builder.config.rooms
+    assert rooms.open_plan_lines is lines and rooms.hallway_seeds is lines
+    stored = settings.to_dict()["config"]["scene"]["rooms"]
+    assert stored["open_plan_lines"] is lines and stored["hallway_seeds"] is lines

@@ -76,6 +76,16 @@ class SysNavConfig:
         return [f"{k}={json.dumps(v)}" for k, v in _flat(self.to_dict()).items()
                 if defaults.get(k) != v]
 
+    def for_vocabulary(self, vocabulary: str) -> "SysNavConfig":
+        """The tree with what is left to the environment (``None``) decided by the room
+        vocabulary: a home's open plans and hallways are segmented as rooms (``home``),
+        a building's corridors are not parted (``building``, ``any``)."""
+        rooms = self.scene.rooms
+        home = vocabulary == "home"
+        resolved = replace(rooms, **{k: home for k in ("open_plan_lines", "hallway_seeds")
+                                     if getattr(rooms, k) is None})
+        return replace(self, scene=replace(self.scene, rooms=resolved))
+
     def with_overrides(self, items: list[str]) -> "SysNavConfig":
         """``KEY=VALUE`` items applied in turn (``exploration.d_cover=4.5``)."""
         cfg = self

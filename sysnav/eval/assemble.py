@@ -71,6 +71,9 @@ class EvalSettings:
     replay_missing: str = "error"
     config: SysNavConfig = field(default_factory=SysNavConfig)
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "config", self.config.for_vocabulary(self.room_vocabulary))
+
     def to_dict(self) -> dict[str, Any]:
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "config"}
         out["config"] = self.config.to_dict()

@@ -7,9 +7,9 @@ elements, the grid form of fitting planes to wall points) that stand taller than
 Where two pieces of wall in one line end free, facing each other across an opening, the
 line a floor plan would draw between them counts as wall too (a kitchen open to the living
 room), unless walls run on behind it (corridors meeting at a corner stay one) or the floor
-behind it is not seen yet; off by default (``open_plan_lines``). Dilating the walls by
+behind it is not seen yet (``open_plan_lines``). Dilating the walls by
 more than half a door's width cuts the free space at every doorway; each remaining
-connected component seeds a room, as may (``hallway_seeds``, off by default) a long strip
+connected component seeds a room, as may (``hallway_seeds``) a long strip
 of floor down a hallway too narrow to keep any floor that far from its walls, and the seeds
 grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
@@ -42,10 +42,11 @@ class RoomConfig:
     door_half_width: float = 0.5
     min_room_area: float = 1.0
     min_seed_area: float = 0.75
-    # Off by default: better rooms in homes, but they cost SR in buildings (README, "Open
-    # plans and narrow hallways").
-    open_plan_lines: bool = False
-    hallway_seeds: bool = False
+    # ``None``: on in homes, off elsewhere (``SysNavConfig.for_vocabulary``); they find a
+    # home's open kitchens and hallways but cost search in buildings (README, "Open plans
+    # and narrow hallways"). ``None`` reads as off here.
+    open_plan_lines: bool | None = None
+    hallway_seeds: bool | None = None
     hall_half_width: float = 0.35
     min_hall_length: float = 2.0
     max_opening: float = 4.5
