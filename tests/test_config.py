@@ -130,15 +130,18 @@ def test_open_plan_lines_follow_the_room_vocabulary_unless_set(vocabulary, items
     """A home's kitchen open to its living room is segmented as two rooms; in a building the
     same lines would part corridors, so what is not set follows the vocabulary, and what the
     user sets is kept (the agent's scene-graph builder gets it)."""
+    from dataclasses import replace
+
     from sysnav.eval.assemble import EvalSettings, assemble
     from sysnav.eval.episodes import demo_episode
 
     world, ep = demo_episode("wheeled")
-    cfg = SysNavConfig().with_overrides(items)
-    settings = EvalSettings(room_vocabulary=vocabulary, config=cfg)
+    # As ``sysnav eval`` builds them: the defaults first, then the suite's vocabulary.
+    settings = replace(EvalSettings(), room_vocabulary=vocabulary,
+                       config=SysNavConfig().with_overrides(items))
     parts = assemble(WorldScene(world), ep, settings, 0)
     parts.agent.reset(parts.goal)
     rooms = parts.agent.parts.builder.config.rooms
     assert rooms.open_plan_lines is lines and rooms.hallway_seeds is lines
-    stored = settings.to_dict()["config"]["scene"]["rooms"]
-    assert stored["open_plan_lines"] is lines and stored["hallway_seeds"] is lines
+    stored = EvalSettings.from_dict(settings.to_dict()).agent_config().scene.rooms
+    assert stored.open_plan_lines is lines and stored.hallway_seeds is lines

@@ -130,7 +130,7 @@ def _navigate(args: argparse.Namespace) -> int:
     body = get_embodiment(settings.embodiment)
     detector, simulated = _detector(args, settings.seed)
     reasoner = make_reasoner(settings, None, [], "ros2")
-    agent = make_agent(settings.agent, body, detector, reasoner, settings.config,
+    agent = make_agent(settings.agent, body, detector, reasoner, settings.agent_config(),
                        settings.seed)
     parser = GoalParser(shared_encoder())
     if args.goal is not None:

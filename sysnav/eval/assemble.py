@@ -71,8 +71,11 @@ class EvalSettings:
     replay_missing: str = "error"
     config: SysNavConfig = field(default_factory=SysNavConfig)
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "config", self.config.for_vocabulary(self.room_vocabulary))
+    def agent_config(self) -> SysNavConfig:
+        """The agent's config, what is left to the environment decided by the room
+        vocabulary (``SysNavConfig.for_vocabulary``); ``config`` keeps it undecided, so a
+        rerun under another vocabulary decides it afresh."""
+        return self.config.for_vocabulary(self.room_vocabulary)
 
     def to_dict(self) -> dict[str, Any]:
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "config"}
@@ -193,7 +196,8 @@ def assemble(scene: WorldScene, episode: Episode, settings: EvalSettings, seed: 
     goal = GoalParser(shared_encoder()).parse(episode.goal)
     reasoner = make_reasoner(settings, scene.world, episode.target_ids, episode.id)
     detector = SimDetector(scene.world, scene.mesh, settings.detector, seed=seed)
-    agent = make_agent(settings.agent, body, detector, reasoner, settings.config, seed)
+    agent = make_agent(settings.agent, body, detector, reasoner, settings.agent_config(),
+                       seed)
     from sysnav.eval.oracle import OracleReasoner
 
     if isinstance(reasoner, OracleReasoner):
