@@ -53,7 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="default: the suite's, else wheeled; habitat is the Habitat profile "
                         "(discrete actions, pinhole RGB-D alone)")
     p.add_argument("--room-vocabulary", choices=["home", "building", "any"], default=None,
-                   help="room types the offline reasoner names (default: the suite's, else any)")
+                   help="the environment: the room types the offline reasoner names, and in homes "
+                        "lines across open plans (default: the suite's, else any)")
     p.add_argument("--no-early-stop", action="store_true", help="disable early-stop mode")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--executor", default="local", choices=["local", "ray"])

@@ -50,7 +50,8 @@ def _common(p: argparse.ArgumentParser, default_rooms: str) -> None:
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--room-vocabulary", choices=["home", "building", "any"],
                    default=default_rooms,
-                   help="room types the offline reasoner names (default: %(default)s)")
+                   help="the environment: the room types the offline reasoner names, and in homes "
+                        "lines across open plans (default: %(default)s)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
