@@ -17,13 +17,10 @@ import numpy as np
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.agents.protocol import Phase
-from sysnav.planning.contexts import object_info
+from sysnav.planning.contexts import frontier_infos
 from sysnav.planning.frontiers import Frontier, frontier_clusters
-from sysnav.reasoning.protocol import RoomInfo
 from sysnav.scene.graph import ObjectNode
 from sysnav.types import Observation
-
-FRONTIER_CONTEXT = 3.0
 
 
 class FrontierExploration:
@@ -96,19 +93,8 @@ class SemanticFrontierExploration(FrontierExploration):
         if len(frontiers) == 1:
             return frontiers[0]
         parts = self.parts
-        objs = list(parts.builder.graph.objects.values())
-        centres = np.array([o.center[:2] for o in objs]).reshape(-1, 2)
-        glimpses = parts.glimpses()
-        at = np.array([o.center[:2] for o in glimpses]).reshape(-1, 2)
-        cands = []
-        for f in frontiers[:12]:
-            near = np.linalg.norm(centres - f.centroid, axis=1) < FRONTIER_CONTEXT
-            infos = [object_info(o) for o, n in zip(objs, near) if n]
-            seen = np.linalg.norm(at - f.centroid, axis=1) < FRONTIER_CONTEXT
-            cands.append(RoomInfo(f"frontier_{f.id}", "unknown", 0.0, infos, f.distance,
-                                  float(f.size) * parts.perception.map.grid.resolution ** 2,
-                                  "unvisited", tuple(f.centroid),
-                                  glimpses=[o for o, n in zip(glimpses, seen) if n]))
+        cands = frontier_infos(frontiers[:12], list(parts.builder.graph.objects.values()),
+                               parts.glimpses(), parts.perception.map.grid.resolution ** 2)
         choice = parts.reasoner.room_query(cands, parts.goal,
                                            np.asarray(parts.trajectory[-200:]))
         by_id = {f"frontier_{f.id}": f for f in frontiers}
