@@ -12,6 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from sysnav.agents.config import SysNavConfig
 from sysnav.agents.registry import make_agent
 from sysnav.control.motion import as_discrete
 from sysnav.embodiments import get_embodiment
@@ -105,13 +106,14 @@ def test_velocity_commands_become_habitat_actions():
     assert as_discrete(Command(vx=0.2, wz=0.1), wheeled) == Command(vx=0.2, wz=0.1)
 
 
-def _run(agent_name: str, goal_text: str, targets: list[str], objects, start, limit: float):
+def _run(agent_name: str, goal_text: str, targets: list[str], objects, start, limit: float,
+         config: SysNavConfig = SysNavConfig()):
     world = box_room(8.0, 5.0, objects=objects)
     body = get_embodiment("habitat")
     scene = WorldScene(world)
     reasoner = PriorReasoner(rooms="home")
     agent = make_agent(agent_name, body, SimDetector(world, scene.mesh, "ideal", seed=2),
-                       reasoner, seed=2)
+                       reasoner, config, seed=2)
     goal = GoalParser(shared_encoder()).parse(goal_text)
     run = run_episode(Assembled(scene, body, goal, agent, reasoner),
                       Episode("h", "w", start, goal_text, targets, limit), seed=2)
@@ -128,6 +130,28 @@ def test_sysnav_looks_round_and_finds_a_chair_behind_it_with_discrete_actions():
     assert run.result.steps <= 150
     turned = np.unwrap([p[3] for p in run.sim.trajectory])
     assert turned.max() - turned.min() > math.radians(150)
+
+
+def test_pacing_changes_nothing_where_every_step_brings_a_frame(tmp_path):
+    """Paced, a plan that falls due on a step that already did heavy work waits for a
+    quieter step; in the Habitat profile every step brings a camera frame, there is no
+    quieter step, and a plan put off after the scene graph's update waited a whole frame (a
+    second): paced and unpaced, the robot makes the same moves in a generated home."""
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.sim.world_io import load_world
+
+    small = replace(SUITES["habitat-profile"], name="tiny-habitat", worlds=1, episodes=2)
+    path = materialise(small, tmp_path)
+    for ep in load_episodes(path)[:1]:
+        ep = replace(ep, time_limit_s=60.0)
+        scene = WorldScene(load_world(path.parent / ep.world))
+        moves = []
+        for pace in ("true", "false"):
+            cfg = SysNavConfig().with_overrides([f"agent.pace={pace}"])
+            settings = EvalSettings(room_vocabulary="home", embodiment="habitat", config=cfg)
+            moves.append(run_episode(assemble(scene, ep, settings, 0), ep, seed=0)
+                         .sim.trajectory)
+        assert len(moves[0]) > 20 and moves[0] == moves[1], ep.id
 
 
 def test_the_frontier_baseline_runs_the_habitat_profile_too():

@@ -58,6 +58,7 @@ class PlanClock:
     max_wait: float = 0.3
     busy: bool = False
     _heavy_before: bool = False
+    _every_step: bool = False
 
     def wait(self) -> float:
         """How long past its time a job that falls due now may wait."""
@@ -67,12 +68,15 @@ class PlanClock:
         return self.at == -1e9 or t - self.at >= period + self.wait()
 
     def new_step(self, heavy: bool) -> None:
+        self._every_step = heavy and self._heavy_before
         self.busy = self.pace and heavy and not self._heavy_before
         self._heavy_before = heavy
 
     def heavy(self) -> None:
-        """This step did heavy work: what merely falls due waits for the next."""
-        self.busy = self.pace
+        """This step did heavy work: what merely falls due waits for the next (not where
+        every step is heavy: a plan put off there waited a whole frame, a second in the
+        Habitat profile)."""
+        self.busy = self.pace and not self._every_step
 
     def planned(self, t: float) -> None:
         self.at = t
