@@ -28,18 +28,14 @@ class Frontier:
 
 def frontier_clusters(grid: GridSpec, free: np.ndarray, blocked: np.ndarray, known: np.ndarray,
                       robot: np.ndarray, radius: float, min_cells: int = 6,
-                      min_distance: float = 1.0, allowed: np.ndarray | None = None
-                      ) -> list[Frontier]:
+                      min_distance: float = 1.0) -> list[Frontier]:
     """Reachable frontier clusters, nearest first.
 
     A cluster's goal is its cell the robot fits in that is closest (geodesically) to the
     robot; clusters the robot cannot reach on its map, and those within ``min_distance``
-    (it is standing at them), are left out. ``allowed``: the cells that may be frontier
-    (all free ones when not given).
+    (it is standing at them), are left out.
     """
     frontier = free & ndimage.binary_dilation(~known)
-    if allowed is not None:
-        frontier &= allowed
     if frontier.sum() < min_cells:
         return []
     labels, n = ndimage.label(frontier, structure=np.ones((3, 3), dtype=bool))
