@@ -17,7 +17,7 @@ from sysnav.sim.sim_detector import DetectorNoise, SimDetector
 from sysnav.sim.simulator import SimConfig, Simulator, WorldScene
 from sysnav.sim.truth import body_traversability
 from sysnav.sim.world import WorldObject
-from sysnav.types import Command, Pose
+from sysnav.types import Command, Detection, Pose
 from sysnav.vocabulary import CONFUSABLE
 from tests.conftest import cached_world
 from tests.worlds import box_room
@@ -290,6 +290,56 @@ def test_a_picture_above_the_lidar_beams_gets_its_points_from_the_map():
     pics = [o for o in perc.fusion.confirmed() if o.category == "picture"]
     assert len(pics) == 1
     assert np.linalg.norm(pics[0].center - np.array([5.92, 2.0, 1.65])) < 0.3
+
+
+class _FewPixels:
+    """A detector that reports a book in three pixels where ``at`` projects: what a real
+    detector does with a book 7 m off, whose mask no LiDAR point or mapped wall lies under."""
+
+    def __init__(self, at: np.ndarray, camera: list) -> None:
+        self.at, self.camera = at, camera
+
+    def detect(self, rgb, prompts, image_id="", instance=None, depth=None, full=None):
+        h, w = rgb.shape[:2]
+        v, u, _ = project_to_panorama(self.at[None], self.camera[0], w, h)
+        mask = np.zeros((h, w), dtype=bool)
+        mask[v[0], u[0] - 1:u[0] + 2] = True
+        return [Detection("book", 0.6, mask, image_id)]
+
+
+def test_a_detection_too_small_to_place_is_kept_as_a_bearing_toward_it():
+    """No point lies under the book's three pixels, so it becomes no instance; it is kept as
+    a bearing, on its ray a little short of what the ray meets on the map (the far wall
+    here: in the room the book is in), and seen again from the same place it is still one
+    bearing."""
+    world = box_room(8.0, 4.0)
+    body = get_embodiment("wheeled")
+    scene = WorldScene(world)
+    sim = Simulator(scene, body, SimConfig(panorama_period=0.1))
+    obs = sim.reset(Pose(1.5, 2.0, 0.0, 0.3))
+    book = np.array([6.0, 2.4, 0.8])
+    camera = [obs.panorama.pose]
+    perc = Perception(body, _FewPixels(book, camera), ["book"])
+    for _ in range(8):
+        camera[0] = obs.panorama.pose
+        perc.update(obs)
+        obs = sim.step(Command())
+    assert not perc.fusion.instances
+    assert len(perc.bearings) == 1
+    b = perc.bearings[0]
+    assert b.category == "book" and b.confidence == 0.6
+    at = b.point(perc.map)
+    assert at is not None
+    here = np.array([camera[0].x, camera[0].y])
+    ray = (book[:2] - here) / np.linalg.norm(book[:2] - here)
+    off = at[:2] - here
+    assert abs(off[0] * ray[1] - off[1] * ray[0]) < 0.15, "on the book's bearing"
+    wall = (8.0 - here[0]) / ray[0]
+    assert wall - 0.8 < float(off @ ray) < wall - 0.2, "short of the far wall"
+    off_cfg = FusionConfig(bearings=False)
+    none = Perception(body, _FewPixels(book, camera), ["book"], fusion_config=off_cfg)
+    none.update(sim.reset(Pose(1.5, 2.0, 0.0, 0.3)))
+    assert not none.bearings
 
 
 def test_pixel_rays_invert_the_projection():

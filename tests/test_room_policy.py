@@ -140,6 +140,33 @@ def test_a_room_with_only_a_glimpse_of_the_goal_is_asked_about_with_the_glimpse(
     assert [s["id"] for s in seen] == ["c", "c"]
 
 
+def test_a_glimpse_of_the_goal_is_news_beyond_the_questions_a_room_is_put_to():
+    """A room already weighed as often as ``max_early_stop`` allows is not asked about
+    again for a new category or a weak glimpse of the goal, but is for a confident new
+    glimpse (building-0040: a book seen on a desk of the start room, at 0.6, after the
+    room had been weighed and left)."""
+    g = _graph()
+    _see(g, "c", "sofa")
+    reasoner = ScriptedReasoner(switch=False)
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=1))
+    policy.current = "a"
+    policy.on_news(g, [], np.zeros(2))
+    _see(g, "c", "chair")
+    policy.on_news(g, [], np.zeros(2))
+    assert [s["id"] for s in reasoner.news] == ["c"], "a new category: not asked again"
+    weak = ObjectInfo("obj_7", "toilet", 0.4, (0.0, 0.0, 0.4), (0.5, 0.5, 0.8))
+    policy.glimpses = {"c": [weak]}
+    policy.on_news(g, [], np.zeros(2))
+    assert len(reasoner.news) == 1, "a weak glimpse, mostly a false one: not asked again"
+    policy.glimpses = {"c": [weak, ObjectInfo("bearing_0", "toilet", 0.6, (0.0, 0.0, 0.9),
+                                              (0.0, 0.0, 0.0))]}
+    policy.on_news(g, [], np.zeros(2))
+    assert [s["id"] for s in reasoner.news] == ["c", "c"]
+    assert reasoner.news[-1]["glimpsed"] == {"toilet": 0.6}
+    policy.on_news(g, [], np.zeros(2))
+    assert len(reasoner.news) == 2, "the same glimpse is not news twice"
+
+
 def test_a_room_that_shows_something_is_weighed_against_the_nearest_unseen_room():
     """Once the current room shows something, it is put to the reasoner against the
     nearest uncovered room nothing is seen in yet (not a covered one), again when it shows

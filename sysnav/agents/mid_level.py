@@ -85,13 +85,21 @@ class AgentParts:
         """Instances of the goal category detected but not confirmed yet. The detector
         reports a shelf across the building once, at the edge of its range, and fusion waits
         for a second view before it makes an object node; until then the glimpse is
-        evidence for where to look."""
+        evidence for where to look. So are the goal's bearings, detections too small or far
+        to place in 3D (``Bearing``)."""
         fusion = self.perception.fusion
-        return [ObjectInfo(inst.id, inst.category, float(inst.confidence),
+        seen = [ObjectInfo(inst.id, inst.category, float(inst.confidence),
                            tuple(float(v) for v in inst.center),
                            tuple(float(v) for v in inst.size))
                 for inst in fusion.instances.values()
                 if inst.category == self.goal.category and not inst.confirmed(fusion.config)]
+        occ = self.perception.map
+        for k, b in enumerate(self.perception.bearings):
+            at = b.point(occ) if b.category == self.goal.category else None
+            if at is not None:
+                seen.append(ObjectInfo(f"bearing_{k}", b.category, b.confidence,
+                                       tuple(float(v) for v in at), (0.0, 0.0, 0.0)))
+        return seen
 
     def nearest_first(self, nodes: list[ObjectNode], here: np.ndarray) -> list[ObjectNode]:
         return sorted(nodes, key=lambda o: np.linalg.norm(np.asarray(o.center[:2]) - here))

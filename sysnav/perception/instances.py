@@ -39,6 +39,8 @@ class FusionConfig:
     # A detection labelled otherwise than the instance joins it by centres or containment,
     # not by touching boxes (README, "Confusable neighbours kept apart").
     confusable_by_centre: bool = True
+    # A detection with too few points to place in 3D is kept as a bearing (``Bearing``).
+    bearings: bool = True
 
 
 @dataclass
@@ -192,6 +194,8 @@ class InstanceFusion:
         self.config = config
         self.instances: dict[str, ObjectInstance] = {}
         self._next = 0
+        # The last panorama's detections that held too few points to place in 3D.
+        self.unplaced: list[Detection] = []
 
     def confirmed(self) -> list[ObjectInstance]:
         return [o for o in self.instances.values() if o.confirmed(self.config)]
@@ -208,8 +212,10 @@ class InstanceFusion:
         cfg = self.config
         h, w = panorama.rgb.shape[:2]
         changed: list[str] = []
+        self.unplaced = []
         points = points[points[:, 2] > ground_z + cfg.floor_clearance]
         if len(points) == 0:
+            self.unplaced = list(detections)
             return changed
         v, u, rng = project_to_panorama(points, panorama.pose, w, h)
         cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
@@ -230,9 +236,11 @@ class InstanceFusion:
                 pts = fallback(cells // w, cells % w)
                 ranges = np.linalg.norm(pts - cam, axis=1)
             if len(pts) < cfg.min_points:
+                self.unplaced.append(det)
                 continue
             pts = clean_points(pts, ranges, cfg.range_gap, cfg.min_points)
             if len(pts) < cfg.min_points:
+                self.unplaced.append(det)
                 continue
             lo, hi = robust_box(pts)
             target = self._match(det.category, lo, hi)

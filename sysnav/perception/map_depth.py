@@ -13,6 +13,8 @@ camera pose are read, so this works the same on a real robot.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sysnav.perception.mapping import OccupancyMap
@@ -44,3 +46,37 @@ def map_depth_points(occ: OccupancyMap, camera: Pose, v: np.ndarray, u: np.ndarr
     d = ts[first]
     return np.column_stack([camera.x + np.cos(az[k]) * d, camera.y + np.sin(az[k]) * d,
                             ground_z + z[k, first]])
+
+
+def bearing_point(occ: OccupancyMap, camera: Pose, v: float, u: float, width: int,
+                  height: int, ground_z: float = 0.0, max_range: float = 8.0,
+                  back: float = 0.3) -> np.ndarray | None:
+    """A map-frame point on a pixel's ray, ``back`` short of the first occupied cell under
+    it (a wall, the desk a book lies on), at most as far as the floor under it is mapped
+    free, or at ``max_range``: not where the object is,
+    which its pixels cannot tell, but a place on the near side of what the ray meets, in
+    the room the object is in or is seen into through a doorway. Unmapped cells do not stop
+    it: early in a search the floor a few metres off is not mapped free yet, and a ray
+    stopped there put a book in the room the robot stood in, not the one beyond the door.
+    The edge of the map stops it as a wall does. ``None`` when no cell under it is free."""
+    g = occ.grid
+    if g is None:
+        return None
+    az, el = pixel_rays(np.array([v], float), np.array([u], float), camera, width, height)
+    ts = np.arange(0.1, max_range, g.resolution * 0.7)
+    x = camera.x + math.cos(az[0]) * ts
+    y = camera.y + math.sin(az[0]) * ts
+    r, c = g.to_index(np.stack([x, y], axis=-1))
+    inside = g.contains(r, c)
+    r, c = np.clip(r, 0, g.rows - 1), np.clip(c, 0, g.cols - 1)
+    lo = occ.logodds[r, c]
+    stop = ~inside | (lo >= occ.config.occupied_threshold)
+    end = int(np.argmax(stop)) if stop.any() else len(ts)
+    free = np.flatnonzero(inside[:end] & (lo[:end] <= occ.config.free_threshold))
+    if not len(free):
+        return None
+    if free[-1] + 1 < end:
+        end = int(free[-1]) + 1
+    k = min(int(np.searchsorted(ts, ts[end - 1] - back)), end - 1)
+    z = camera.z + math.tan(float(np.clip(el[0], -1.4, 1.4))) * ts[k]
+    return np.array([x[k], y[k], max(z, ground_z)])

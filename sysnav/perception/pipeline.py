@@ -18,10 +18,10 @@ import numpy as np
 from sysnav.embodiments import Embodiment
 from sysnav.perception.detector import Detector, prompt_list
 from sysnav.perception.instances import FusionConfig, InstanceFusion
-from sysnav.perception.map_depth import map_depth_points
+from sysnav.perception.map_depth import bearing_point, map_depth_points
 from sysnav.perception.mapping import MapConfig, OccupancyMap
 from sysnav.perception.pinhole import pinhole_panorama, pinhole_points
-from sysnav.perception.projection import panorama_points
+from sysnav.perception.projection import panorama_points, pixel_rays
 from sysnav.types import Detection, Observation, Panorama, Pose
 
 
@@ -30,6 +30,41 @@ class PerceptionTimings:
     map_ms: list[float] = field(default_factory=list)
     detect_ms: list[float] = field(default_factory=list)
     fusion_ms: list[float] = field(default_factory=list)
+
+
+@dataclass
+class Bearing:
+    """A detection its pixels alone saw: too few LiDAR or map points lay under its mask to
+    place it in 3D (a book on a desk 4 m off, in 7 to 12 pixels, on a desk not mapped yet).
+    Kept as the ray it was seen along; ``point`` places it on the map as the map is now
+    (``bearing_point``), as evidence for the room it is in, not a place to drive to."""
+
+    category: str
+    confidence: float
+    camera: Pose
+    v: float
+    u: float
+    width: int
+    height: int
+    ground_z: float
+    t: float
+
+    @property
+    def azimuth(self) -> float:
+        return float(pixel_rays(np.array([self.v]), np.array([self.u]), self.camera,
+                                self.width, self.height)[0][0])
+
+    def point(self, occ: OccupancyMap) -> np.ndarray | None:
+        return bearing_point(occ, self.camera, self.v, self.u, self.width, self.height,
+                             self.ground_z)
+
+
+# Bearings of one category seen from within ``BEARING_PLACE`` metres of each other and
+# within ``BEARING_ANGLE`` radians of each other are one.
+BEARING_PLACE = 1.0
+BEARING_ANGLE = 0.1
+# Bearings kept, the latest.
+MAX_BEARINGS = 64
 
 
 @dataclass
@@ -81,6 +116,7 @@ class Perception:
         self.scans: deque[np.ndarray] = deque(maxlen=scan_memory)
         self.scan = np.zeros((0, 3), dtype=np.float32)
         self.panorama: Panorama | None = None
+        self.bearings: list[Bearing] = []
         self.timings = PerceptionTimings()
 
     def update(self, obs: Observation, tried: tuple[float, float] | None = None
@@ -122,7 +158,33 @@ class Perception:
             return map_depth_points(self.map, pano.pose, v, u, w, h, obs.pose.z)
 
         changed = self.fusion.update(dets, pano, points, obs.t, obs.pose.z, from_map)
+        if self.fusion.config.bearings:
+            for det in self.fusion.unplaced:
+                self._bear(det, pano, obs)
         t3 = time.perf_counter()
         self.timings.detect_ms.append((t2 - t1) * 1000)
         self.timings.fusion_ms.append((t3 - t2) * 1000)
         return PerceptionUpdate(True, dets, changed)
+
+    def _bear(self, det: Detection, pano: Panorama, obs: Observation) -> None:
+        """Keep an unplaced detection as a bearing; one of its category seen from about
+        the same place in about the same direction is replaced by it (the higher
+        confidence kept)."""
+        h, w = pano.rgb.shape[:2]
+        v, u = np.nonzero(det.mask)
+        if not len(v):
+            return
+        if u.max() - u.min() > w / 2:
+            u = np.where(u < w / 2, u + w, u)
+        new = Bearing(det.category, det.confidence, pano.pose, float(v.mean()),
+                      float(u.mean()) % w, w, h, obs.pose.z, obs.t)
+        for k, b in enumerate(self.bearings):
+            if b.category == det.category and \
+                    math.hypot(b.camera.x - new.camera.x, b.camera.y - new.camera.y) <= \
+                    BEARING_PLACE and \
+                    abs(math.remainder(b.azimuth - new.azimuth, 2 * math.pi)) <= BEARING_ANGLE:
+                new.confidence = max(new.confidence, b.confidence)
+                self.bearings[k] = new
+                return
+        self.bearings.append(new)
+        del self.bearings[:-MAX_BEARINGS]

@@ -40,6 +40,8 @@ class RoomPolicyConfig:
 
     early_stop: bool = True
     max_early_stop: int = 1
+    # A new glimpse of the goal this confident is news beyond ``max_early_stop``.
+    reask_glimpse: float = 0.5
     # The current room is weighed against the rest again as the share of it searched since
     # it became current (``RoomPolicy.searched``) passes each of these, whatever it shows: a
     # room searched halfway without the target is a poorer bet than it looked on entry.
@@ -134,11 +136,12 @@ class RoomPolicy:
         for rid in dict.fromkeys(list(new_rooms) + sorted(graph.rooms)):
             room = graph.rooms.get(rid)
             asked = self._asked.get(rid, [])
-            if room is None or room.state == "covered" or rid == self.current or \
-                    len(asked) >= self.config.max_early_stop:
+            if room is None or room.state == "covered" or rid == self.current:
                 continue
             cats = self._seen(graph, rid)
             if not cats or (asked and asked[-1] == cats):
+                continue
+            if len(asked) >= self.config.max_early_stop and not self._new_glimpse(rid, asked):
                 continue
             self._asked[rid] = asked + [cats]
             yield room
@@ -223,6 +226,17 @@ class RoomPolicy:
         """How many coverage milestones the room has passed (by ``searched``)."""
         f = self.searched(rid)
         return 0 if f is None else sum(f >= m for m in self.config.coverage_milestones)
+
+    def _new_glimpse(self, rid: str, asked: list[frozenset[str]]) -> bool:
+        """Whether the room shows a glimpse of the goal at least ``reask_glimpse``
+        confident that it did not show when last asked about: news put to the reasoner
+        beyond ``max_early_stop`` (a book seen on a desk of the start room, in a handful of
+        pixels at 0.6, after the room had been weighed and left). Weaker glimpses are mostly
+        false ones (``PriorReasoner.glimpse_weight``), and asked about again one drew the
+        robot back to a room it had left (building-0020)."""
+        strong = {f"glimpsed {o.id}" for o in self.glimpses.get(rid, [])
+                  if o.confidence >= self.config.reask_glimpse}
+        return bool(asked) and bool(strong - asked[-1])
 
     def _seen(self, graph: SceneGraph, rid: str) -> frozenset[str]:
         """What a room shows: the categories of its objects and its glimpses."""
