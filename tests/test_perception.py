@@ -319,7 +319,8 @@ def test_a_detection_too_small_to_place_is_kept_as_a_bearing_toward_it():
     obs = sim.reset(Pose(1.5, 2.0, 0.0, 0.3))
     book = np.array([6.0, 2.4, 0.8])
     camera = [obs.panorama.pose]
-    perc = Perception(body, _FewPixels(book, camera), ["book"])
+    perc = Perception(body, _FewPixels(book, camera), ["book"],
+                      fusion_config=FusionConfig(bearings=True))
     for _ in range(8):
         camera[0] = obs.panorama.pose
         perc.update(obs)
@@ -336,8 +337,7 @@ def test_a_detection_too_small_to_place_is_kept_as_a_bearing_toward_it():
     assert abs(off[0] * ray[1] - off[1] * ray[0]) < 0.15, "on the book's bearing"
     wall = (8.0 - here[0]) / ray[0]
     assert wall - 0.8 < float(off @ ray) < wall - 0.2, "short of the far wall"
-    off_cfg = FusionConfig(bearings=False)
-    none = Perception(body, _FewPixels(book, camera), ["book"], fusion_config=off_cfg)
+    none = Perception(body, _FewPixels(book, camera), ["book"])
     none.update(sim.reset(Pose(1.5, 2.0, 0.0, 0.3)))
     assert not none.bearings
 

@@ -148,7 +148,7 @@ def test_a_glimpse_of_the_goal_is_news_beyond_the_questions_a_room_is_put_to():
     g = _graph()
     _see(g, "c", "sofa")
     reasoner = ScriptedReasoner(switch=False)
-    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=1))
+    policy = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=1, reask_glimpse=0.5))
     policy.current = "a"
     policy.on_news(g, [], np.zeros(2))
     _see(g, "c", "chair")
@@ -165,6 +165,11 @@ def test_a_glimpse_of_the_goal_is_news_beyond_the_questions_a_room_is_put_to():
     assert reasoner.news[-1]["glimpsed"] == {"toilet": 0.6}
     policy.on_news(g, [], np.zeros(2))
     assert len(reasoner.news) == 2, "the same glimpse is not news twice"
+    never = RoomPolicy(reasoner, GOAL, RoomPolicyConfig(max_early_stop=1))
+    never.current = "a"
+    never._asked = {"c": [frozenset({"sofa"})]}
+    never.on_news(g, [], np.zeros(2))
+    assert len(reasoner.news) == 2, "off by default"
 
 
 def test_a_room_that_shows_something_is_weighed_against_the_nearest_unseen_room():

@@ -50,15 +50,16 @@ def map_depth_points(occ: OccupancyMap, camera: Pose, v: np.ndarray, u: np.ndarr
 
 def bearing_point(occ: OccupancyMap, camera: Pose, v: float, u: float, width: int,
                   height: int, ground_z: float = 0.0, max_range: float = 8.0,
-                  back: float = 0.3) -> np.ndarray | None:
-    """A map-frame point on a pixel's ray, ``back`` short of the first occupied cell under
-    it (a wall, the desk a book lies on), at most as far as the floor under it is mapped
-    free, or at ``max_range``: not where the object is,
+                  back: float = 0.3, tall: float = 1.0) -> np.ndarray | None:
+    """A map-frame point on a pixel's ray, ``back`` short of the first occupied cell it
+    meets (one ``tall`` or reaching up to the ray there, as ``map_depth_points`` has it: a
+    wall, the desk a book lies on, not the sofa it is seen over), at most as far as the
+    floor under it is mapped free, or at ``max_range``: not where the object is,
     which its pixels cannot tell, but a place on the near side of what the ray meets, in
-    the room the object is in or is seen into through a doorway. Unmapped cells do not stop
-    it: early in a search the floor a few metres off is not mapped free yet, and a ray
-    stopped there put a book in the room the robot stood in, not the one beyond the door.
-    The edge of the map stops it as a wall does. ``None`` when no cell under it is free."""
+    the room the object is in or is seen into through a doorway. Unmapped cells short of
+    the farthest free one do not stop it: early in a search the floor is mapped in patches,
+    and a ray stopped at the first gap put a book in the room the robot stood in. The edge
+    of the map stops it as a wall does. ``None`` when no cell under it is free."""
     g = occ.grid
     if g is None:
         return None
@@ -70,7 +71,9 @@ def bearing_point(occ: OccupancyMap, camera: Pose, v: float, u: float, width: in
     inside = g.contains(r, c)
     r, c = np.clip(r, 0, g.rows - 1), np.clip(c, 0, g.cols - 1)
     lo = occ.logodds[r, c]
-    stop = ~inside | (lo >= occ.config.occupied_threshold)
+    z = camera.z - ground_z + math.tan(float(np.clip(el[0], -1.4, 1.4))) * ts
+    top = occ.top[r, c]
+    stop = ~inside | ((lo >= occ.config.occupied_threshold) & ((top >= tall) | (top >= z)))
     end = int(np.argmax(stop)) if stop.any() else len(ts)
     free = np.flatnonzero(inside[:end] & (lo[:end] <= occ.config.free_threshold))
     if not len(free):
@@ -78,5 +81,4 @@ def bearing_point(occ: OccupancyMap, camera: Pose, v: float, u: float, width: in
     if free[-1] + 1 < end:
         end = int(free[-1]) + 1
     k = min(int(np.searchsorted(ts, ts[end - 1] - back)), end - 1)
-    z = camera.z + math.tan(float(np.clip(el[0], -1.4, 1.4))) * ts[k]
-    return np.array([x[k], y[k], max(z, ground_z)])
+    return np.array([x[k], y[k], ground_z + max(float(z[k]), 0.0)])

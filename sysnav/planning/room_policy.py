@@ -40,8 +40,9 @@ class RoomPolicyConfig:
 
     early_stop: bool = True
     max_early_stop: int = 1
-    # A new glimpse of the goal this confident is news beyond ``max_early_stop``.
-    reask_glimpse: float = 0.5
+    # A new glimpse of the goal at least this confident is news beyond ``max_early_stop``
+    # (None: never), measured with the fusion's bearings (0.5).
+    reask_glimpse: float | None = None
     # The current room is weighed against the rest again as the share of it searched since
     # it became current (``RoomPolicy.searched``) passes each of these, whatever it shows: a
     # room searched halfway without the target is a poorer bet than it looked on entry.
@@ -234,9 +235,12 @@ class RoomPolicy:
         pixels at 0.6, after the room had been weighed and left). Weaker glimpses are mostly
         false ones (``PriorReasoner.glimpse_weight``), and asked about again one drew the
         robot back to a room it had left (building-0020)."""
+        floor = self.config.reask_glimpse
+        if floor is None or not asked:
+            return False
         strong = {f"glimpsed {o.id}" for o in self.glimpses.get(rid, [])
-                  if o.confidence >= self.config.reask_glimpse}
-        return bool(asked) and bool(strong - asked[-1])
+                  if o.confidence >= floor}
+        return bool(strong - asked[-1])
 
     def _seen(self, graph: SceneGraph, rid: str) -> frozenset[str]:
         """What a room shows: the categories of its objects and its glimpses."""
