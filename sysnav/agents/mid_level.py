@@ -94,10 +94,10 @@ class AgentParts:
                 for inst in fusion.instances.values()
                 if inst.category == self.goal.category and not inst.confirmed(fusion.config)]
         occ = self.perception.map
-        for k, b in enumerate(self.perception.bearings):
+        for b in self.perception.bearings:
             at = b.point(occ) if b.category == self.goal.category else None
             if at is not None:
-                seen.append(ObjectInfo(f"bearing_{k}", b.category, b.confidence,
+                seen.append(ObjectInfo(b.id, b.category, b.confidence,
                                        tuple(float(v) for v in at), (0.0, 0.0, 0.0)))
         return seen
 

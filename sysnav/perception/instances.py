@@ -40,8 +40,8 @@ class FusionConfig:
     # not by touching boxes (README, "Confusable neighbours kept apart").
     confusable_by_centre: bool = True
     # A detection with too few points to place in 3D is kept as a bearing (``Bearing``).
-    # Off by default: with it (and ``room_policy.reask_glimpse``) ``building`` went from SR
-    # 0.90 to 0.92 and ``constraints`` from 0.90 to 0.88 (README, "Bearings").
+    # Off by default: measured with ``room_policy.reask_glimpse``, a gain in one suite and
+    # a loss in another (README, "Bearings").
     bearings: bool = False
 
 

@@ -57,9 +57,9 @@ def bearing_point(occ: OccupancyMap, camera: Pose, v: float, u: float, width: in
     floor under it is mapped free, or at ``max_range``: not where the object is,
     which its pixels cannot tell, but a place on the near side of what the ray meets, in
     the room the object is in or is seen into through a doorway. Unmapped cells short of
-    the farthest free one do not stop it: early in a search the floor is mapped in patches,
-    and a ray stopped at the first gap put a book in the room the robot stood in. The edge
-    of the map stops it as a wall does. ``None`` when no cell under it is free."""
+    the farthest free one do not stop it: early in a search the floor is mapped in
+    patches, and the first gap is often still in the robot's own room. The edge of the map
+    stops it as a wall does. ``None`` when no cell under it is free."""
     g = occ.grid
     if g is None:
         return None

@@ -35,10 +35,11 @@ class PerceptionTimings:
 @dataclass
 class Bearing:
     """A detection its pixels alone saw: too few LiDAR or map points lay under its mask to
-    place it in 3D (a book on a desk 4 m off, in 7 to 12 pixels, on a desk not mapped yet).
-    Kept as the ray it was seen along; ``point`` places it on the map as the map is now
+    place it in 3D (a small object far off, on furniture the map has not mapped yet). Kept
+    as the ray it was seen along; ``point`` places it on the map as the map is now
     (``bearing_point``), as evidence for the room it is in, not a place to drive to."""
 
+    id: str
     category: str
     confidence: float
     camera: Pose
@@ -117,6 +118,7 @@ class Perception:
         self.scan = np.zeros((0, 3), dtype=np.float32)
         self.panorama: Panorama | None = None
         self.bearings: list[Bearing] = []
+        self._bearings_made = 0
         self.timings = PerceptionTimings()
 
     def update(self, obs: Observation, tried: tuple[float, float] | None = None
@@ -176,15 +178,16 @@ class Perception:
             return
         if u.max() - u.min() > w / 2:
             u = np.where(u < w / 2, u + w, u)
-        new = Bearing(det.category, det.confidence, pano.pose, float(v.mean()),
-                      float(u.mean()) % w, w, h, obs.pose.z, obs.t)
+        new = Bearing(f"bearing_{self._bearings_made}", det.category, det.confidence,
+                      pano.pose, float(v.mean()), float(u.mean()) % w, w, h, obs.pose.z, obs.t)
         for k, b in enumerate(self.bearings):
             if b.category == det.category and \
                     math.hypot(b.camera.x - new.camera.x, b.camera.y - new.camera.y) <= \
                     BEARING_PLACE and \
                     abs(math.remainder(b.azimuth - new.azimuth, 2 * math.pi)) <= BEARING_ANGLE:
-                new.confidence = max(new.confidence, b.confidence)
+                new.id, new.confidence = b.id, max(new.confidence, b.confidence)
                 self.bearings[k] = new
                 return
+        self._bearings_made += 1
         self.bearings.append(new)
         del self.bearings[:-MAX_BEARINGS]

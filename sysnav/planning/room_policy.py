@@ -231,10 +231,9 @@ class RoomPolicy:
     def _new_glimpse(self, rid: str, asked: list[frozenset[str]]) -> bool:
         """Whether the room shows a glimpse of the goal at least ``reask_glimpse``
         confident that it did not show when last asked about: news put to the reasoner
-        beyond ``max_early_stop`` (a book seen on a desk of the start room, in a handful of
-        pixels at 0.6, after the room had been weighed and left). Weaker glimpses are mostly
-        false ones (``PriorReasoner.glimpse_weight``), and asked about again one drew the
-        robot back to a room it had left (building-0020)."""
+        beyond ``max_early_stop``, since a room weighed and left before the goal was
+        glimpsed in it would otherwise never be weighed again. Weaker glimpses are mostly
+        false ones (``PriorReasoner.glimpse_weight``)."""
         floor = self.config.reask_glimpse
         if floor is None or not asked:
             return False
