@@ -48,7 +48,6 @@ class Bearing:
     width: int
     height: int
     ground_z: float
-    t: float
 
     @property
     def azimuth(self) -> float:
@@ -179,7 +178,7 @@ class Perception:
         if u.max() - u.min() > w / 2:
             u = np.where(u < w / 2, u + w, u)
         new = Bearing(f"bearing_{self._bearings_made}", det.category, det.confidence,
-                      pano.pose, float(v.mean()), float(u.mean()) % w, w, h, obs.pose.z, obs.t)
+                      pano.pose, float(v.mean()), float(u.mean()) % w, w, h, obs.pose.z)
         for k, b in enumerate(self.bearings):
             if b.category == det.category and \
                     math.hypot(b.camera.x - new.camera.x, b.camera.y - new.camera.y) <= \
