@@ -55,6 +55,9 @@ def test_bench_against_a_revision_reports_every_budget_of_the_design_for_both():
         raw = cmp["runs"]["this"][0][key]
         assert this == (raw["mean"] if isinstance(raw, dict) else raw), key
         assert fig["ratio"] == round(this / other, 3), key
+    # Ratios hold on one machine: the machine and numeric libraries are named.
+    assert cmp["environment"] == cmp["runs"]["this"][0]["environment"]
+    assert cmp["environment"]["cpu"] and cmp["environment"]["packages"]["numpy"]
     assert "sysnav-bench-" not in _worktrees()
 
 

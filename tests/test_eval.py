@@ -121,6 +121,15 @@ def test_eval_writes_results_summary_report_and_rejects_bad_input(tmp_path):
     assert mixed.returncode == 0 and f"begun at commit {'0' * 40}" in mixed.stderr
     after = json.loads((out / "run.json").read_text())
     assert after["code"]["git_commit"] == "0" * 40 and after["resumed_with"] == [code]
+    # So does one begun on another machine: the processor and numeric libraries are kept.
+    env = after["environment"]
+    assert env["packages"]["numpy"] == np.__version__ and env["cpu"]
+    after["environment"] = dict(env, cpu="another processor")
+    (out / "run.json").write_text(json.dumps(after))
+    moved = sysnav("eval", "--episodes", str(eps), "--out", str(out), "--resume", "--quiet",
+                   *conf)
+    assert moved.returncode == 0 and "another machine" in moved.stderr
+    assert json.loads((out / "run.json").read_text())["resumed_in"] == [env]
     other = run_cli("eval", "--episodes", str(eps), "--out", str(out), "--resume",
                     "--agent", "frontier", "--quiet", *conf)
     assert other.returncode == 2 and "settings differ" in other.stderr

@@ -24,6 +24,7 @@ from typing import Any
 
 import sysnav
 from sysnav.errors import SysNavInputError
+from sysnav.eval.provenance import environment
 
 RUN_FORMAT = "sysnav-eval-run/1"
 
@@ -124,6 +125,12 @@ def _check_run(path: Path, record: dict[str, Any], resume: bool) -> None:
         dirty = " with uncommitted changes" if code.get("git_dirty") else ""
         print(f"warning: resuming a run begun at commit {began} with commit "
               f"{code.get('git_commit')}{dirty}; run.json lists both", file=sys.stderr)
+    env = record["environment"]
+    if old.get("environment") is not None and old["environment"] != env:
+        old.setdefault("resumed_in", []).append(env)
+        path.write_text(json.dumps(old, indent=1) + "\n")
+        print("warning: resuming a run begun on another machine or with other library "
+              "versions; run.json lists both", file=sys.stderr)
 
 
 class _Progress:
@@ -282,7 +289,7 @@ def _eval(args: argparse.Namespace) -> int:
     _check_run(out / "run.json", {"format": RUN_FORMAT, "source": source,
                                   "episodes_file": str(Path(path).resolve()),
                                   "limit": limit, "settings": settings.to_dict(),
-                                  "code": _code_version()},
+                                  "code": _code_version(), "environment": environment()},
                args.resume)
     log = ResultsLog(out / "results.jsonl", args.resume)
     base = Path(path).resolve().parent

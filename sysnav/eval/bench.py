@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from sysnav.eval.provenance import environment
+
 BUDGETS = {"agent_step_ms": 20.0, "scan_step_ms": None, "panorama_update_ms": 100.0,
            "panorama_step_ms": None,
            "map_update_ms": 10.0,
@@ -175,6 +177,7 @@ def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
                      "building": "40-room building (seed 5), a hard episode",
                      "simulated_s": seconds, "cores": 1},
         "budgets": BUDGETS,
+        "environment": environment(),
     }
     return out
 
@@ -249,7 +252,8 @@ def compare_bench(rev: str, seconds: float = SIM_SECONDS, rounds: int = 2) -> di
             subprocess.run(["git", "-C", str(repo), "worktree", "remove", "--force",
                             str(other)], capture_output=True)
     out: dict[str, Any] = {"against": rev, "against_commit": sha, "rounds": rounds,
-                           "simulated_s": seconds, "figures": {}, "runs": runs}
+                           "simulated_s": seconds, "environment": environment(),
+                           "figures": {}, "runs": runs}
     for key in BUDGETS:
         if not all(key in r for side in runs.values() for r in side):
             continue  # a figure one of the trees does not measure
