@@ -46,6 +46,10 @@ def test_path_by_phase_target_timeline_report_and_compare(tmp_path):
         assert summary["path_by_phase_per_episode"] == pytest.approx(
             {k: sum(r["path_by_phase"].get(k, 0.0) for r in rs) / 3 for k in phases}, abs=1e-3)
         assert summary["target_timeline"]["episodes"] == 3
+        lo, hi = summary["SR_ci95"]
+        assert lo <= summary["SR"] <= hi and hi - lo > 0.3, "three episodes tell little"
+        lo, hi = summary["SPL_ci95"]
+        assert lo <= summary["SPL"] <= hi
         assert "## Where the path goes" in (out / "report.md").read_text()
 
     md = tmp_path / "compare.md"
@@ -58,6 +62,10 @@ def test_path_by_phase_target_timeline_report_and_compare(tmp_path):
     rows = [x for x in body[head + 2:] if x.startswith("|")]
     losses = [float(x.split(" | ")[6]) for x in rows]
     assert len(losses) == 3 and losses == sorted(losses), "largest loss first"
+    # The paired difference is the mean of the per-episode differences, with its interval.
+    paired = next(x for x in body if x.startswith("| frontier | ") and " to " in x)
+    diff = float(paired.split(" | ")[2].split()[0])
+    assert diff == pytest.approx(sum(losses) / 3, abs=1.5e-3)
 
     for bad, why in ((["compare", str(runs["sysnav"])], "nothing to compare"),
                      (["compare", str(tmp_path / "nope"), str(runs["frontier"])],

@@ -18,7 +18,7 @@ from sysnav.eval.episodes import (
     load_episodes,
     make_episodes_file,
 )
-from sysnav.eval.metrics import spl, spt
+from sysnav.eval.metrics import bootstrap_mean, paired_difference, spl, spt, wilson
 from sysnav.sim.scoring import EpisodeScorer
 from sysnav.sim.simulator import WorldScene
 from sysnav.sim.truth import visible_from
@@ -116,6 +116,31 @@ def test_spl_and_spt():
     assert spt(True, 60.0, 240.0) == 0.75
     assert spt(False, 60.0, 240.0) == 0.0
     assert spt(True, 300.0, 240.0) == 0.0
+
+
+def test_intervals_cover_what_fifty_episodes_can_and_cannot_tell_apart():
+    # Wilson's interval: 45 of 50 and 42 of 50 overlap, and a perfect row is not certain.
+    lo, hi = wilson(45, 50)
+    assert lo == pytest.approx(0.7864, abs=1e-4) and hi == pytest.approx(0.9565, abs=1e-4)
+    assert wilson(42, 50)[1] > lo and wilson(50, 50) == (pytest.approx(0.9286, abs=1e-4), 1.0)
+    assert wilson(0, 0) is None
+    # The bootstrap of a mean: drawn from a fixed seed, so a summary is reproducible, and
+    # wider for fewer episodes.
+    rng = np.random.default_rng(3)
+    spls = np.where(rng.random(50) < 0.9, rng.random(50), 0.0)
+    ci = bootstrap_mean(spls)
+    assert ci == bootstrap_mean(spls) and ci[0] < spls.mean() < ci[1]
+    few = bootstrap_mean(spls[:10])
+    assert few[1] - few[0] > ci[1] - ci[0]
+    # Paired: one agent a constant 0.05 SPL better everywhere is surely better, whatever
+    # the spread of the episodes themselves; equal agents differ by exactly nothing.
+    a = [{"success": True, "spl": float(x) + 0.05} for x in spls]
+    b = [{"success": True, "spl": float(x)} for x in spls]
+    d = paired_difference(a, b)
+    assert d["SPL"] == pytest.approx(0.05) and d["SPL_ci95"][0] == pytest.approx(0.05)
+    assert paired_difference(b, b)["SPL_ci95"] == (0.0, 0.0)
+    with pytest.raises(ValueError):
+        paired_difference(a, b[:-1])
 
 
 def test_episode_file_errors(tmp_path):

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sysnav.errors import SysNavInputError
-from sysnav.eval.metrics import aggregate
+from sysnav.eval.metrics import aggregate, paired_difference
 from sysnav.eval.report import PHASES, phase_table
 
 ROWS = 20
@@ -48,6 +48,10 @@ def _when(r: dict[str, Any], key: str) -> str:
     return "-" if v is None else f"{v:.0f}"
 
 
+def _signed(value: float, ci: tuple[float, float] | None) -> str:
+    return f"{value:+.3f}" if ci is None else f"{value:+.3f} ({ci[0]:+.3f} to {ci[1]:+.3f})"
+
+
 def compare(runs: dict[str, dict[str, dict[str, Any]]], agent: str = "sysnav",
             rows: int = ROWS) -> str:
     """The comparison as markdown: ``agent`` against the best other agent."""
@@ -71,6 +75,16 @@ def compare(runs: dict[str, dict[str, dict[str, Any]]], agent: str = "sysnav",
                      f"{sum(r.get('path_length_m') or 0.0 for r in eps) / len(eps):.1f} | "
                      f"{sum(r.get('time_s') or 0.0 for r in eps) / len(eps):.1f} | "
                      f"{'-' if per_room is None else per_room} |")
+    lines += ["", f"## {agent} minus each other agent, episode by episode", "",
+              "Mean differences over the shared episodes with 95% bootstrap intervals,"
+              " resampled in pairs: an interval that holds 0 is no difference these"
+              " episodes can show.", "",
+              "| against | SR difference | SPL difference |", "|---|---|---|"]
+    for other in others:
+        d = paired_difference([runs[agent][i] for i in shared],
+                              [runs[other][i] for i in shared])
+        lines.append(f"| {other} | {_signed(d['SR'], d['SR_ci95'])} | "
+                     f"{_signed(d['SPL'], d['SPL_ci95'])} |")
     lines += ["", "## Where the path goes", "", *phase_table(groups, "agent"), ""]
     losses = sorted(shared, key=lambda i: (runs[agent][i].get("spl", 0.0) -
                                           runs[best][i].get("spl", 0.0), i))

@@ -21,6 +21,52 @@ def spt(success: bool, time_s: float, time_limit_s: float) -> float:
     return float(max(0.0, 1.0 - time_s / time_limit_s))
 
 
+# Bootstrap resamples for the intervals, drawn from a fixed seed: a summary is a pure
+# function of its result lines.
+RESAMPLES = 2000
+BOOTSTRAP_SEED = 0
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float] | None:
+    """The 95% Wilson score interval of a success rate: with 50 episodes, SR 0.90 is
+    anywhere from 0.79 to 0.96, so two suites' rows a few episodes apart say little."""
+    if n <= 0:
+        return None
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return round(float(max(0.0, centre - half)), 4), round(float(min(1.0, centre + half)), 4)
+
+
+def bootstrap_mean(values: np.ndarray, resamples: int = RESAMPLES,
+                   seed: int = BOOTSTRAP_SEED) -> tuple[float, float] | None:
+    """The 95% percentile-bootstrap interval of a mean over episodes (SPL is far from
+    normal: a mass at 0 for the failures and a spread up to 1)."""
+    xs = np.asarray(values, dtype=float)
+    if not len(xs):
+        return None
+    rng = np.random.default_rng(seed)
+    means = xs[rng.integers(0, len(xs), size=(resamples, len(xs)))].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return round(float(lo), 4), round(float(hi), 4)
+
+
+def paired_difference(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> dict[str, Any]:
+    """Agent ``a`` minus agent ``b`` over the same episodes, in the same order: the mean
+    SR and SPL differences with 95% bootstrap intervals over the episodes, resampled in
+    pairs (the episodes' own difficulty shared by both agents then cancels out)."""
+    if len(a) != len(b):
+        raise ValueError("paired results must be over the same episodes")
+    sr = np.array([float(bool(x.get("success"))) - float(bool(y.get("success")))
+                   for x, y in zip(a, b)])
+    sp = np.array([float(x.get("spl") or 0.0) - float(y.get("spl") or 0.0)
+                   for x, y in zip(a, b)])
+    return {"episodes": len(a),
+            "SR": round(float(sr.mean()), 4) if len(sr) else None,
+            "SR_ci95": bootstrap_mean(sr), "SPL": round(float(sp.mean()), 4)
+            if len(sp) else None, "SPL_ci95": bootstrap_mean(sp)}
+
+
 def phase_means(results: list[dict[str, Any]], key: str) -> dict[str, float]:
     """Per phase, the mean over the episodes that report ``key`` (``path_by_phase`` or
     ``time_by_phase``), an episode without a phase counting 0 there."""
@@ -66,7 +112,9 @@ def aggregate(results: list[dict[str, Any]]) -> dict[str, Any]:
         for k, v in (r.get("reasoner_calls_by_kind") or {}).items():
             kinds[k] = kinds.get(k, 0) + int(v)
     return {"episodes": n, "successes": len(ok),
-            "SR": round(len(ok) / n, 4) if n else None, "SPL": mean("spl", results),
+            "SR": round(len(ok) / n, 4) if n else None, "SR_ci95": wilson(len(ok), n),
+            "SPL": mean("spl", results),
+            "SPL_ci95": bootstrap_mean([float(r.get("spl") or 0.0) for r in results]),
             "SPT": mean("spt", results), "AT": mean("time_s", ok),
             "reasoner_calls_per_episode": mean("reasoner_calls", results),
             "reasoner_fallbacks": sum(int(r.get("reasoner_fallbacks") or 0) for r in results),

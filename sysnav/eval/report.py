@@ -27,12 +27,21 @@ def _secs(v: float | None) -> str:
     return "-" if v is None else f"{v:.1f}"
 
 
+def with_interval(value: float | None, ci: Any) -> str:
+    """A figure with its 95% interval, as ``0.900 (0.786-0.957)``."""
+    if value is None:
+        return "-"
+    return f"{value:.3f}" if not ci else f"{value:.3f} ({ci[0]:.3f}-{ci[1]:.3f})"
+
+
 def _table(groups: dict[str, dict[str, Any]], name: str) -> list[str]:
-    lines = [f"| {name} | episodes | SR | SPL | SPT | AT (s) | reasoner calls/ep | failures |",
+    lines = [f"| {name} | episodes | SR (95% interval) | SPL (95% interval) | SPT | AT (s) | "
+             "reasoner calls/ep | failures |",
              "|---|---|---|---|---|---|---|---|"]
     for k, g in groups.items():
         fails = ", ".join(f"{f} {n}" for f, n in g.get("failures", {}).items()) or "-"
-        lines.append(f"| {k} | {g['episodes']} | {_fmt(g['SR'])} | {_fmt(g['SPL'])} | "
+        lines.append(f"| {k} | {g['episodes']} | {with_interval(g['SR'], g.get('SR_ci95'))} | "
+                     f"{with_interval(g['SPL'], g.get('SPL_ci95'))} | "
                      f"{_fmt(g['SPT'])} | {_fmt(g['AT'])} | "
                      f"{_fmt(g['reasoner_calls_per_episode'])} | {fails} |")
     return lines
