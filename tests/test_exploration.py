@@ -330,3 +330,59 @@ def test_the_unexplored_opens_at_a_doorway_not_at_the_shadow_behind_a_desk():
     assert near is not None and near[0] < 3.0
     far = open_frontier(grid, free, known, occ, robot, 0.1, never)
     assert far is not None and far[0] > 7.8 and abs(far[1] - 2.0) < 0.6
+
+
+def test_the_reasoner_chooses_the_opening_into_the_unexplored_and_it_is_kept_till_gone():
+    """A room with a doorway onto unknown space at each end, the robot nearer the west one
+    and a counter and a fridge seen by the east one: for a microwave the offline reasoner
+    chooses the east doorway (the nearest-opening rule takes the west one); the choice is
+    kept without another question while the doorway still opens onto unknown space, and
+    asked again once the robot has seen through it (building-0002: the nearest openings
+    led the robot into room after room east along the corridor while the pantries, seen
+    from the start, lay west)."""
+    from sysnav.agents.rooms import choose_opening, open_frontier
+    from sysnav.planning.contexts import frontier_infos
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import PriorReasoner
+    from sysnav.scene.graph import ObjectNode
+    from sysnav.types import Goal
+
+    grid, free, occ = _room(8.0, 4.0, margin=3.0)
+    west = _cells(grid, -0.2, 0.05, 1.5, 2.5)
+    east = _cells(grid, 7.95, 8.2, 1.5, 2.5)
+    occ, free = occ & ~west & ~east, free | west | east
+    known = free | occ
+    never = lambda xy: np.zeros(len(xy), dtype=bool)  # noqa: E731
+    robot = np.array([3.0, 2.0])
+    nearest = open_frontier(grid, free, known, occ, robot, RADIUS, never)
+    assert nearest is not None and nearest[0] < 0.5
+
+    prior = PriorReasoner(shared_encoder(), rooms="building")
+    goal = Goal("microwave", [], "microwave")
+    objects = [ObjectNode("o1", "counter", 0.9, (7.3, 1.0, 0.45), (1.2, 0.6, 0.9)),
+               ObjectNode("o2", "refrigerator", 0.9, (7.3, 3.2, 0.9), (0.7, 0.7, 1.8)),
+               ObjectNode("o3", "chair", 0.9, (0.8, 3.3, 0.45), (0.5, 0.5, 0.9))]
+    asked: list[list[str]] = []
+
+    def ask(clusters):
+        asked.append([f"frontier_{f.id}" for f in clusters])
+        cands = frontier_infos(clusters, objects, [], grid.resolution ** 2)
+        choice = prior.room_query(cands, goal)
+        return {f"frontier_{f.id}": f for f in clusters}.get(choice.room_id)
+
+    at, keep = choose_opening(grid, free, known, occ, robot, RADIUS, never, None, ask)
+    assert at is not None and at[0] > 7.5 and len(asked) == 1 and len(asked[0]) == 2
+    ahead = np.array([5.5, 2.0])
+    again, kept = choose_opening(grid, free, known, occ, ahead, RADIUS, never, keep, ask)
+    assert again is not None and again[0] > 7.5 and len(asked) == 1, "kept, not asked again"
+    assert np.array_equal(kept, keep)
+    # Through the east doorway a closet, seen whole: the west doorway is the one left.
+    closet = _cells(grid, 8.0, 10.0, 0.5, 3.5)
+    box = _cells(grid, 7.9, 10.2, 0.3, 3.7)
+    free, occ, known = free | closet, occ | (box & ~closet & ~east), known | box
+    at, keep = choose_opening(grid, free, known, occ, ahead, RADIUS, never, keep, ask)
+    assert at is not None and at[0] < 0.5 and len(asked) == 1, \
+        "one opening left: no question, that one"
+    everything = np.ones_like(known)
+    at, keep = choose_opening(grid, free, everything, occ, ahead, RADIUS, never, keep, ask)
+    assert at is None and keep is None, "nothing left unexplored"

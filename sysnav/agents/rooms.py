@@ -19,7 +19,9 @@ from scipy import ndimage
 from sysnav.agents.mid_level import AgentParts
 from sysnav.agents.protocol import Phase
 from sysnav.grid import GridSpec, clear_of
+from sysnav.planning.contexts import frontier_infos
 from sysnav.planning.exploration import InRoomExplorer, goal_cover
+from sysnav.planning.frontiers import Frontier, frontier_clusters
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
@@ -41,6 +43,10 @@ FRONTIER_BATCH = 256
 # (metres).
 KEEP_RADIUS = 0.5
 KEEP_MARGIN = 1.0
+# The opening the reasoner chose is kept while an open frontier cell lies within this of
+# it (metres); the open frontier clusters put to it, nearest first.
+OPENING_KEEP = 1.5
+OPENING_CHOICES = 12
 
 
 def merge_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -90,6 +96,14 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     return xy[held[int(np.argmax(clear))]] if clear.any() else xy[nearest]
 
 
+def open_cells(grid: GridSpec, known: np.ndarray) -> np.ndarray:
+    """Cells with at least ``OPEN_SHARE`` of the ``OPEN_SIDE`` square round them unknown."""
+    side = max(3, int(round(OPEN_SIDE / grid.resolution)) | 1)
+    unknown = ndimage.uniform_filter((~known).astype(np.float32), size=side, mode="constant",
+                                     cval=1.0)
+    return unknown >= OPEN_SHARE
+
+
 def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied: np.ndarray,
                   here: np.ndarray, radius: float,
                   rejected: Callable[[np.ndarray], np.ndarray],
@@ -97,11 +111,38 @@ def open_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray, occupied:
     """``nearest_frontier`` among the frontier cells that open onto unknown space
     (``OPEN_SHARE`` of the ``OPEN_SIDE`` square round them unknown): where the unexplored
     part of the building begins."""
-    side = max(3, int(round(OPEN_SIDE / grid.resolution)) | 1)
-    unknown = ndimage.uniform_filter((~known).astype(np.float32), size=side, mode="constant",
-                                     cval=1.0)
-    return nearest_frontier(grid, free & (unknown >= OPEN_SHARE), known, occupied, here,
+    return nearest_frontier(grid, free & open_cells(grid, known), known, occupied, here,
                             radius, rejected, keep)
+
+
+def choose_opening(grid: GridSpec, free: np.ndarray, known: np.ndarray, blocked: np.ndarray,
+                   here: np.ndarray, radius: float,
+                   rejected: Callable[[np.ndarray], np.ndarray], keep: np.ndarray | None,
+                   ask: Callable[[list[Frontier]], Frontier | None]
+                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The next waypoint into the unexplored and the opening to keep. The opening chosen
+    before (``keep``) is kept while an open frontier cell lies within ``OPENING_KEEP`` of
+    it more than a metre from the robot (the waypoint is the nearest such cell to it);
+    else ``ask`` chooses among the open frontier clusters (frontier clusters that open
+    onto unknown space, ``open_cells``), nearest first, the nearest where it chooses
+    none. ``(None, None)`` where no opening is left."""
+    opening = free & ndimage.binary_dilation(~known) & open_cells(grid, known)
+    if keep is not None:
+        rr, cc = np.nonzero(opening)
+        xy = grid.to_world(rr, cc)
+        gap = np.linalg.norm(xy - keep, axis=1)
+        ok = (gap <= OPENING_KEEP) & (np.linalg.norm(xy - here, axis=1) > 1.0)
+        ok[ok] = ~rejected(xy[ok])
+        if ok.any():
+            return xy[np.flatnonzero(ok)[int(np.argmin(gap[ok]))]], keep
+    clusters = [f for f in frontier_clusters(grid, free, blocked, known, here, radius)
+                if (opening[grid.to_index(f.goal)] or opening[grid.to_index(f.centroid)])
+                and not rejected(f.goal[None])[0]]
+    if not clusters:
+        return None, None
+    chosen = (ask(clusters[:OPENING_CHOICES]) if len(clusters) > 1 else None) or clusters[0]
+    goal = np.asarray(chosen.goal, dtype=float)
+    return goal, goal
 
 
 class RoomExploration:
@@ -125,6 +166,8 @@ class RoomExploration:
         # Where in the unexplored (or, with no room left, which frontier) the robot is
         # heading; None while it covers or enters a room.
         self._ahead: np.ndarray | None = None
+        # The opening into the unexplored the reasoner chose (``opening_query``).
+        self._opening: np.ndarray | None = None
 
     @property
     def current_room(self) -> str | None:
@@ -214,6 +257,8 @@ class RoomExploration:
         g = builder.graph
         covered = np.zeros(occ.grid.shape, dtype=bool)
         covered.flat[self.seen[(self.seen >= 0) & (self.seen < covered.size)]] = True
+        if self.policy.current != UNEXPLORED:
+            self._opening = None
         if self.policy.current == UNEXPLORED:
             ahead = self._into_unexplored(here)
             if ahead is not None:
@@ -293,10 +338,32 @@ class RoomExploration:
         return xy[int(np.argmin(score))]
 
     def _into_unexplored(self, here: np.ndarray) -> np.ndarray | None:
-        """The next waypoint into the unexplored (``_beyond``), walked as exploration."""
+        """The next waypoint into the unexplored (``_beyond``, or with ``opening_query``
+        the opening the reasoner chose), walked as exploration."""
         self._purpose = Phase.EXPLORE
-        self._ahead = self._beyond(here)
+        at = self._chosen_opening(here) if self.parts.config.room_policy.opening_query \
+            else None
+        self._ahead = at if at is not None else self._beyond(here)
         return self._ahead
+
+    def _chosen_opening(self, here: np.ndarray) -> np.ndarray | None:
+        """The opening the reasoner chose (``choose_opening``), each open frontier cluster
+        described by the objects and glimpses seen round it (``frontier_infos``): the
+        question the semantic frontier asks at every step, asked once an opening."""
+        parts = self.parts
+        occ = parts.perception.map
+
+        def ask(clusters: list[Frontier]) -> Frontier | None:
+            cands = frontier_infos(clusters, list(parts.builder.graph.objects.values()),
+                                   parts.glimpses(), occ.grid.resolution ** 2)
+            choice = parts.reasoner.room_query(cands, parts.goal,
+                                               np.asarray(parts.trajectory[-200:]))
+            return {f"frontier_{f.id}": f for f in clusters}.get(choice.room_id)
+
+        at, self._opening = choose_opening(occ.grid, occ.free(), occ.known(),
+                                           occ.blocked(parts.body), here, parts.body.radius,
+                                           self.explorer.near_rejected, self._opening, ask)
+        return at
 
     def _beyond(self, here: np.ndarray) -> np.ndarray | None:
         """Where the map opens onto unknown space nearest the robot (``open_frontier``), or

@@ -50,6 +50,10 @@ class RoomPolicyConfig:
     # Where no room is unseen, the unexplored part of the building stands for one
     # (``UNEXPLORED``). Off: 949c0f7's policy, which weighed the rooms of the graph alone.
     unexplored: bool = True
+    # Walking into the unexplored, which opening: the reasoner's choice among the open
+    # frontiers, each described by what is seen round it (asked when the walk begins and
+    # when the chosen opening is gone), or the nearest (False).
+    opening_query: bool = False
 
 
 class RoomPolicy:
