@@ -139,6 +139,7 @@ def test_intervals_cover_what_fifty_episodes_can_and_cannot_tell_apart():
     d = paired_difference(a, b)
     assert d["SPL"] == pytest.approx(0.05) and d["SPL_ci95"][0] == pytest.approx(0.05)
     assert paired_difference(b, b)["SPL_ci95"] == (0.0, 0.0)
+    assert paired_difference([], [])["SPL"] is None
     with pytest.raises(ValueError):
         paired_difference(a, b[:-1])
 

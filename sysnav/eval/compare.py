@@ -75,10 +75,10 @@ def compare(runs: dict[str, dict[str, dict[str, Any]]], agent: str = "sysnav",
                      f"{sum(r.get('path_length_m') or 0.0 for r in eps) / len(eps):.1f} | "
                      f"{sum(r.get('time_s') or 0.0 for r in eps) / len(eps):.1f} | "
                      f"{'-' if per_room is None else per_room} |")
-    lines += ["", f"## {agent} minus each other agent, episode by episode", "",
+    lines += ["", f"## {agent} minus each other agent", "",
               "Mean differences over the shared episodes with 95% bootstrap intervals,"
-              " resampled in pairs: an interval that holds 0 is no difference these"
-              " episodes can show.", "",
+              " the episodes resampled in pairs: an interval that holds 0 is no difference"
+              " these episodes can show.", "",
               "| against | SR difference | SPL difference |", "|---|---|---|"]
     for other in others:
         d = paired_difference([runs[agent][i] for i in shared],

@@ -61,10 +61,10 @@ def paired_difference(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> dict[
                    for x, y in zip(a, b)])
     sp = np.array([float(x.get("spl") or 0.0) - float(y.get("spl") or 0.0)
                    for x, y in zip(a, b)])
-    return {"episodes": len(a),
-            "SR": round(float(sr.mean()), 4) if len(sr) else None,
-            "SR_ci95": bootstrap_mean(sr), "SPL": round(float(sp.mean()), 4)
-            if len(sp) else None, "SPL_ci95": bootstrap_mean(sp)}
+    if not len(a):
+        return {"episodes": 0, "SR": None, "SR_ci95": None, "SPL": None, "SPL_ci95": None}
+    return {"episodes": len(a), "SR": round(float(sr.mean()), 4), "SR_ci95": bootstrap_mean(sr),
+            "SPL": round(float(sp.mean()), 4), "SPL_ci95": bootstrap_mean(sp)}
 
 
 def phase_means(results: list[dict[str, Any]], key: str) -> dict[str, float]:
