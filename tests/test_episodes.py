@@ -130,6 +130,7 @@ def test_intervals_cover_what_fifty_episodes_can_and_cannot_tell_apart():
     spls = np.where(rng.random(50) < 0.9, rng.random(50), 0.0)
     ci = bootstrap_mean(spls)
     assert ci == bootstrap_mean(spls) and ci[0] < spls.mean() < ci[1]
+    assert bootstrap_mean(spls[:1]) is None, "one episode: no interval to speak of"
     few = bootstrap_mean(spls[:10])
     assert few[1] - few[0] > ci[1] - ci[0]
     # Paired: one agent a constant 0.05 SPL better everywhere is surely better, whatever

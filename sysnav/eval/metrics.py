@@ -41,9 +41,10 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float] | Non
 def bootstrap_mean(values: np.ndarray, resamples: int = RESAMPLES,
                    seed: int = BOOTSTRAP_SEED) -> tuple[float, float] | None:
     """The 95% percentile-bootstrap interval of a mean over episodes (SPL is far from
-    normal: a mass at 0 for the failures and a spread up to 1)."""
+    normal: a mass at 0 for the failures and a spread up to 1). None for fewer than two
+    values, of which resampling can say nothing."""
     xs = np.asarray(values, dtype=float)
-    if not len(xs):
+    if len(xs) < 2:
         return None
     rng = np.random.default_rng(seed)
     means = xs[rng.integers(0, len(xs), size=(resamples, len(xs)))].mean(axis=1)
