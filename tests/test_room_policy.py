@@ -373,3 +373,31 @@ def test_a_verdict_against_the_unexplored_is_not_asked_again_the_other_way_round
     _see(g, "b", "towel")
     entering.on_news(g, [], np.array([1.0, 0.0]))
     assert staying.asked == [("b", UNEXPLORED)], "within max_early_stop"
+
+
+def test_in_a_building_the_unexplored_outscores_an_unpromising_room_seen_through_its_door():
+    """The unexplored part of a building stands for the rooms down the corridor, so the
+    offline reasoner scores it above one room unseen (``BUILDING_UNEXPLORED``); heading
+    into it for a mirror, an office seen through its doorway (a chair, a desk, a monitor)
+    is passed by where the same reasoner without the bonus turned the robot into it, and a
+    room unseen in the graph scores as before. In homes nothing changes (b10702-0004: the
+    robot searched office after office on its way to the restrooms)."""
+    from sysnav.reasoning.embedding import shared_encoder
+    from sysnav.reasoning.prior import BUILDING_UNEXPLORED, PriorReasoner
+
+    enc = shared_encoder()
+    building = PriorReasoner(enc, rooms="building")
+    flat = PriorReasoner(enc, rooms="building", unexplored_bonus=0.0)
+    goal = Goal("mirror", [], "mirror")
+    beyond = RoomInfo(UNEXPLORED, distance=2.0)
+    assert abs(building.relevance(beyond, goal) - flat.relevance(beyond, goal) -
+               BUILDING_UNEXPLORED) < 1e-9
+    unseen = RoomInfo("room_9", distance=2.0)
+    assert building.relevance(unseen, goal) == flat.relevance(unseen, goal)
+    office = RoomInfo("room_2", objects=[
+        ObjectInfo(f"o{i}", c, 0.9, (0.0, 0.0, 0.5), (0.5, 0.5, 0.5))
+        for i, c in enumerate(("chair", "desk", "tv_monitor"))], distance=3.0)
+    assert building.early_stop(office, beyond, goal).switch, "goes on down the corridor"
+    assert not flat.early_stop(office, beyond, goal).switch, "turned into the office"
+    assert PriorReasoner(enc, rooms="home").unexplored_bonus == 0.0
+    assert PriorReasoner(enc, rooms="any").unexplored_bonus == 0.0

@@ -20,8 +20,8 @@ import numpy as np
 from sysnav import vocabulary as V
 from sysnav.reasoning.colour import dominant_colour
 from sysnav.reasoning.embedding import TextEncoder, shared_encoder
-from sysnav.reasoning.protocol import (AttributeValue, DecisionLog, EarlyStop, ObjectInfo,
-                                       RelationVerdict, RoomChoice, RoomInfo, RoomType,
+from sysnav.reasoning.protocol import (UNEXPLORED, AttributeValue, DecisionLog, EarlyStop,
+                                       ObjectInfo, RelationVerdict, RoomChoice, RoomInfo, RoomType,
                                        attribute_question, early_stop_question,
                                        relation_question, room_category_question,
                                        room_query_question)
@@ -62,13 +62,22 @@ def uncovered_odds(covered: float) -> float:
     return (1.0 - f) / (1.0 - 0.5 * f)
 
 
+# In a building, how much more the unexplored part scores than one room unseen: it stands
+# for the many rooms down the corridor, and a room seen through its doorway with a few
+# unpromising things in it was otherwise entered and searched on the way.
+BUILDING_UNEXPLORED = 0.1
+
+
 class PriorReasoner:
     name = "prior"
 
     def __init__(self, encoder: TextEncoder | None = None, rooms: str = "any",
                  distance_cost: float = 0.015, switch_margin: float = 0.04,
                  type_weight: float = 2.0, object_weight: float = 1.0,
-                 glimpse_floor: float = 0.3) -> None:
+                 glimpse_floor: float = 0.3, unexplored_bonus: float | None = None) -> None:
+        """``unexplored_bonus``: what the unexplored part of the building scores above a
+        room unseen (``UNEXPLORED``); by default ``BUILDING_UNEXPLORED`` in buildings, where
+        the unexplored holds many rooms, and nothing in homes, where it holds one or two."""
         if rooms not in V.ROOM_PRESETS:
             raise ValueError(f"unknown room vocabulary {rooms!r}; choose one of "
                              f"{', '.join(V.ROOM_PRESETS)}")
@@ -79,6 +88,8 @@ class PriorReasoner:
         self.type_weight = type_weight
         self.object_weight = object_weight
         self.glimpse_floor = glimpse_floor
+        self.unexplored_bonus = (BUILDING_UNEXPLORED if rooms == "building" else 0.0) \
+            if unexplored_bonus is None else unexplored_bonus
         self.log = DecisionLog()
         self._room_emb = _ensemble(self.encoder, _ROOM_TEMPLATES[rooms],
                                    [_ROOM_PROMPTS.get(t, V.phrase(t)) for t in self.room_types])
@@ -146,7 +157,8 @@ class PriorReasoner:
             [self.glimpse_weight(o.confidence) for o in room.glimpses
              if o.category == goal.category], default=0.0)
         if not room.objects and room.type_confidence <= 0:
-            context = self.unknown_relevance(goal)
+            context = self.unknown_relevance(goal) + \
+                (self.unexplored_bonus if room.id == UNEXPLORED else 0.0)
         else:
             context = self._context_relevance(room, goal)
         if room.coverage and context > 0:
