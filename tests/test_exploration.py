@@ -337,7 +337,8 @@ def test_the_reasoner_chooses_the_opening_into_the_unexplored_and_it_is_kept_til
     and a counter and a fridge seen by the east one: for a microwave the offline reasoner
     chooses the east doorway (the nearest-opening rule takes the west one); the choice is
     kept without another question while the doorway still opens onto unknown space, and
-    asked again once the robot has seen through it (building-0002: the nearest openings
+    made afresh once the robot has seen through it, the one opening left taken without a
+    question (building-0002: the nearest openings
     led the robot into room after room east along the corridor while the pantries, seen
     from the start, lay west)."""
     from sysnav.agents.rooms import choose_opening, open_frontier
