@@ -21,7 +21,7 @@ from sysnav.agents.protocol import Phase
 from sysnav.grid import GridSpec, clear_of
 from sysnav.planning.contexts import frontier_infos
 from sysnav.planning.exploration import InRoomExplorer, goal_cover
-from sysnav.planning.frontiers import Frontier, frontier_clusters
+from sysnav.planning.frontiers import Frontier, frontier_cells, frontier_clusters
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
@@ -72,7 +72,7 @@ def nearest_frontier(grid: GridSpec, free: np.ndarray, known: np.ndarray,
     path that first goes toward the other, would otherwise take turns at being the nearer,
     and the robot would drive between them. Kept whatever the nearest, it held the robot
     to openings a long way round while nearer ones turned up."""
-    rr, cc = np.nonzero(free & ndimage.binary_dilation(~known))
+    rr, cc = np.nonzero(frontier_cells(free, known))
     xy = grid.to_world(rr, cc)
     d = np.linalg.norm(xy - here, axis=1)
     far = np.flatnonzero(d > 1.0)
@@ -126,7 +126,7 @@ def choose_opening(grid: GridSpec, free: np.ndarray, known: np.ndarray, blocked:
     else ``ask`` chooses among the open frontier clusters (frontier clusters that open
     onto unknown space, ``open_cells``), nearest first, the nearest where it chooses
     none. ``(None, None)`` where no opening is left."""
-    opening = free & ndimage.binary_dilation(~known) & open_cells(grid, known)
+    opening = frontier_cells(free, known) & open_cells(grid, known)
     if keep is not None:
         rr, cc = np.nonzero(opening)
         xy = grid.to_world(rr, cc)

@@ -26,6 +26,11 @@ class Frontier:
     distance: float
 
 
+def frontier_cells(free: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Free cells beside unknown space (4-connected): where the map can grow."""
+    return free & ndimage.binary_dilation(~known)
+
+
 def frontier_clusters(grid: GridSpec, free: np.ndarray, blocked: np.ndarray, known: np.ndarray,
                       robot: np.ndarray, radius: float, min_cells: int = 6,
                       min_distance: float = 1.0) -> list[Frontier]:
@@ -35,7 +40,7 @@ def frontier_clusters(grid: GridSpec, free: np.ndarray, blocked: np.ndarray, kno
     robot; clusters the robot cannot reach on its map, and those within ``min_distance``
     (it is standing at them), are left out.
     """
-    frontier = free & ndimage.binary_dilation(~known)
+    frontier = frontier_cells(free, known)
     if frontier.sum() < min_cells:
         return []
     labels, n = ndimage.label(frontier, structure=np.ones((3, 3), dtype=bool))
