@@ -211,3 +211,58 @@ def test_heavy_work_is_paced_one_job_a_step_and_still_done_every_second():
     def piled(steps):
         return sum(len(s - {str(m) for m in Mode}) > 1 for s in steps[1:])
     assert piled(paced) < piled(unpaced) / 2
+
+
+def _corridor_run(world, passages: bool, seconds: float = 25.0):
+    """SysNav started in the middle of the building's corridor, looking for a toilet: at
+    each step the room the policy searches, the room the robot is in, the phase and the
+    passages found so far."""
+    from sysnav.agents.config import SysNavConfig
+    from sysnav.eval.assemble import EvalSettings, assemble
+    from sysnav.sim.simulator import Simulator
+
+    corridor = next(r for r in world.rooms if r.type == "corridor")
+    at = corridor.shape.representative_point()
+    ep = Episode("corridor", "w", (at.x, at.y, 0.0), "toilet", [], seconds)
+    cfg = SysNavConfig().with_overrides([f"room_policy.passages={str(passages).lower()}"])
+    parts = assemble(WorldScene(world), ep, EvalSettings(room_vocabulary="building",
+                                                         config=cfg), 0)
+    agent = parts.agent
+    sim = Simulator(parts.scene, parts.body, seed=0)
+    obs = sim.reset(Pose(at.x, at.y, 0.0, 0.0))
+    agent.reset(parts.goal)
+    steps = []
+    while sim.t < seconds:
+        cmd = agent.act(obs)
+        here = np.array([obs.pose.x, obs.pose.y])
+        steps.append((agent.mid.current_room, agent.parts.builder.room_at(here),
+                      agent.mid.phase(here), frozenset(agent.mid.passages)))
+        if cmd.stop:
+            break
+        obs = sim.step(cmd)
+    return steps
+
+
+def test_a_corridor_is_walked_through_not_searched(buildings):
+    """Started in a building's corridor, the robot takes the corridor for a passage once it
+    has seen three doors off it, and from then on the room it searches is never the
+    corridor, though it walks the corridor on to the rooms; without passages the corridor
+    was searched viewpoint by viewpoint, as a room is (building-0020: 48 s covering the
+    corridor for a microwave in the pantry across it)."""
+    from sysnav.agents.protocol import Phase
+
+    steps = _corridor_run(buildings[0], passages=True)
+    found = steps[-1][3]
+    assert len(found) == 1
+    (corridor,) = found
+    since = next(k for k, s in enumerate(steps) if corridor in s[3])
+    assert since < 60, "three doors are seen within seconds"
+    later = steps[since + 1:]
+    assert all(cur != corridor for cur, _, _, _ in later)
+    assert not any(room == corridor and phase is Phase.COVERAGE for _, room, phase, _ in later)
+    assert sum(room == corridor for _, room, _, _ in later) > 50
+    before = _corridor_run(buildings[0], passages=False)
+    assert not before[-1][3]
+    assert sum(cur == room == corridor and phase is Phase.COVERAGE
+               for cur, room, phase, _ in before) > 30
+    assert any(cur == corridor for cur, _, _, _ in before[since + 1:])

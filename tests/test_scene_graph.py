@@ -408,3 +408,37 @@ def test_a_room_behind_a_door_too_narrow_for_the_tours_margin_is_still_toured():
     builder = SceneGraphBuilder()
     builder.update_rooms(occ, obs.t)
     assert len(builder.graph.rooms) == 2
+
+
+@pytest.mark.slow
+def test_corridors_and_hallways_are_passages_and_rooms_are_not(buildings):
+    """On the robot's own map of a 20-room building and of a home with a hallway: the rooms
+    whose outline best matches a corridor or the hallway are passages (narrow, long, onto
+    three rooms or more), and no other room is, however narrow its free floor runs between
+    its furniture; a strip as narrow with one door is not."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    from sysnav.scene.builder import SceneConfig
+    from sysnav.scene.rooms import RoomConfig, is_passage, room_width
+
+    homes = SceneConfig(rooms=RoomConfig(open_plan_lines=True, hallway_seeds=True))
+    for world, config in ((buildings[0], SceneConfig()), (open_plan_home(), homes)):
+        for _, occ, obs in map_tour(world, get_embodiment("wheeled"), 0):
+            pass
+        builder = SceneGraphBuilder(config)
+        builder.update_rooms(occ, obs.t)
+        g = builder.graph
+        kinds = {}
+        for rid, node in g.rooms.items():
+            outline = shapely.make_valid(Polygon(node.polygon))
+            _, truth = max((r.shape.intersection(outline).area / r.shape.union(outline).area,
+                            r.type) for r in world.rooms)
+            kinds[rid] = (truth in ("corridor", "hallway"),
+                          is_passage(node.polygon, len(g.neighbours(rid))))
+        assert any(p for p, _ in kinds.values()), world.name
+        assert all(p == q for p, q in kinds.values()), (world.name, kinds)
+    strip = np.array([(0.0, 0.0), (12.0, 0.0), (12.0, 2.4), (0.0, 2.4)])
+    assert room_width(strip) == pytest.approx(2.4, abs=0.15)
+    assert is_passage(strip, 3) and not is_passage(strip, 1)
+    assert not is_passage(np.array([(0.0, 0.0), (8.0, 0.0), (8.0, 6.0), (0.0, 6.0)]), 4)

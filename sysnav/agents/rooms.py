@@ -5,7 +5,8 @@ room to explore (early stop, room query) and the in-room explorer hands out the 
 coverage viewpoint inside it; a room not entered yet is entered at its most open cell near
 its centroid; when the policy sends the robot into the unexplored (``UNEXPLORED``), the
 nearest place the map opens onto unknown space; when no room has anything left, the nearest
-frontier.
+frontier. Corridors and hallways (passages) are walked through, never searched: a robot in
+one asks the room query where to go.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from sysnav.planning.frontiers import Frontier, frontier_cells, frontier_cluster
 from sysnav.planning.room_policy import RoomPolicy
 from sysnav.reasoning.protocol import UNEXPLORED, ObjectInfo
 from sysnav.scene.builder import coverage_mask, realign
-from sysnav.scene.graph import ObjectNode, RoomNode
+from sysnav.scene.graph import ObjectNode, RoomNode, SceneGraph
+from sysnav.scene.rooms import is_passage
 from sysnav.types import Observation
 from sysnav.vocabulary import SUPPORTS
 
@@ -168,6 +170,10 @@ class RoomExploration:
         self._ahead: np.ndarray | None = None
         # The opening into the unexplored the reasoner chose (``opening_query``).
         self._opening: np.ndarray | None = None
+        # Rooms found to be passages, and per other room what it was judged on (its floor
+        # and doors), so that it is judged again only once either has changed.
+        self.passages: set[str] = set()
+        self._judged: dict[str, tuple[int, int]] = {}
 
     @property
     def current_room(self) -> str | None:
@@ -225,6 +231,11 @@ class RoomExploration:
         if self.policy.current != UNEXPLORED and (self.policy.current is None or
                                                   self.policy.current not in g.rooms):
             self.policy.current = builder.room_at(here)
+        if self.parts.config.room_policy.passages and self._find_passages(t, g):
+            nxt = self.policy.choose_next(g, here, np.asarray(self.parts.trajectory[-200:]))
+            if nxt is not None:
+                self.parts.event(t, f"room query: go to {nxt}")
+                return True
         if self.policy.current in g.rooms and g.rooms[self.policy.current].state == \
                 "unvisited":
             g.set_room_state(self.policy.current, "exploring")
@@ -232,6 +243,23 @@ class RoomExploration:
             self.parts.event(t, f"early stop: switch to {self.policy.current}")
             return True
         return False
+
+    def _find_passages(self, t: float, g: SceneGraph) -> bool:
+        """Mark the rooms that became passages covered (nothing in them is left to search
+        that walking them does not show); True when the current room is one."""
+        for rid, room in g.rooms.items():
+            if rid in self.passages or room.state == "covered":
+                continue
+            doors = len(g.neighbours(rid))
+            key = (len(room.mask), doors)
+            if self._judged.get(rid) == key:
+                continue
+            self._judged[rid] = key
+            if is_passage(room.polygon, doors):
+                self.passages.add(rid)
+                g.set_room_state(rid, "covered")
+                self.parts.event(t, f"{rid} is a passage")
+        return self.policy.current in self.passages
 
     def choose_target(self, t: float, here: np.ndarray) -> tuple[ObjectNode, str] | None:
         return self.parts.verified_target(t, here)
@@ -273,6 +301,12 @@ class RoomExploration:
             if rid is None or rid not in g.rooms:
                 break
             room = g.rooms[rid]
+            if rid in self.passages:
+                nxt = self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:]))
+                if nxt is None:
+                    break
+                parts.event(t, f"room query: go to {nxt}")
+                continue
             mask = builder.dense_mask(room.mask, occ.grid)
             if builder.room_at(here) != rid and room.state == "unvisited":
                 self._purpose = Phase.TRANSIT

@@ -54,6 +54,10 @@ class RoomPolicyConfig:
     # frontiers, each described by what is seen round it (asked when the walk begins and
     # when the chosen opening is gone), or the nearest (False).
     opening_query: bool = False
+    # Corridors and hallways (``sysnav.scene.rooms.is_passage``) are walked through on the way
+    # to rooms, not searched: they are never the room to cover or to choose. Off: every room
+    # of the graph is searched alike, as up to this option.
+    passages: bool = True
 
 
 class RoomPolicy:

@@ -14,6 +14,8 @@ of floor down a hallway too narrow to keep any floor that far from its walls, an
 grow back over all free space.
 Where two rooms' masks meet, the boundary is a doorway: a room-room edge. Room identity is
 kept as the map grows by matching each new segmentation to the previous rooms by overlap.
+A narrow, long room onto three rooms or more is a passage (``is_passage``): a corridor or a
+hallway, walked through rather than searched.
 
 A room's mask is its free floor (where the robot plans); its extent is what its walls
 enclose: the free floor grown, without crossing a wall, over the furniture standing on it
@@ -28,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 from shapely.geometry import Polygon
+from skimage.draw import polygon as draw_polygon
 from skimage.measure import find_contours
+from skimage.morphology import skeletonize
 from skimage.segmentation import watershed
 
 from sysnav.grid import GridSpec
@@ -270,6 +274,51 @@ def mask_polygon(mask: np.ndarray, grid: GridSpec) -> np.ndarray:
     res = grid.resolution
     return np.stack([grid.origin_x + (rc[:, 0] - 0.5) * res,
                      grid.origin_y + (rc[:, 1] - 0.5) * res], axis=1)
+
+
+@dataclass(frozen=True)
+class PassageRule:
+    """What makes a room a passage (a building's corridor, a home's hallway): no wider than
+    ``max_width``, at least ``min_elongation`` times as long as wide, and opening onto at
+    least ``min_doors`` other rooms. The doors keep a room seen as a strip through its one
+    doorway from reading as a corridor."""
+
+    max_width: float = 3.2
+    min_elongation: float = 3.0
+    min_doors: int = 3
+
+
+def room_width(polygon: np.ndarray, resolution: float = 0.1) -> float:
+    """The typical width of a room (its outline, K x 2 in metres, drawn at ``resolution``):
+    twice the 90th percentile of the distance to the outline along its medial axis. The
+    outline, not the free floor, because the floor runs narrow between furniture; a
+    percentile, because the axis's branches into a room's corners run near its walls and
+    where corridors meet it runs farther from them, and neither is a tenth of the axis."""
+    if len(polygon) < 3:
+        return 0.0
+    lo = polygon.min(axis=0)
+    rc = (polygon - lo) / resolution + 1.0
+    shape = (int(np.ceil(rc[:, 1].max())) + 2, int(np.ceil(rc[:, 0].max())) + 2)
+    inside = np.zeros(shape, dtype=bool)
+    rr, cc = draw_polygon(rc[:, 1], rc[:, 0], shape)
+    inside[rr, cc] = True
+    axis = skeletonize(inside)
+    if not axis.any():
+        return 0.0
+    return 2.0 * float(np.percentile(ndimage.distance_transform_edt(inside)[axis], 90)) * \
+        resolution
+
+
+def is_passage(polygon: np.ndarray, doors: int, rule: PassageRule = PassageRule()) -> bool:
+    """Whether a room (its outline, K x 2, and how many rooms it opens onto) is a passage
+    (``PassageRule``): walked through on the way to rooms, and seen whole while walking it,
+    not a room to search viewpoint by viewpoint."""
+    if doors < rule.min_doors or len(polygon) < 3:
+        return False
+    width = room_width(polygon)
+    x, y = polygon[:, 0], polygon[:, 1]
+    area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return 0.0 < width <= rule.max_width and area >= rule.min_elongation * width ** 2
 
 
 def match_labels(previous: np.ndarray, labels: np.ndarray, min_share: float = 0.2
