@@ -231,11 +231,9 @@ class RoomExploration:
         if self.policy.current != UNEXPLORED and (self.policy.current is None or
                                                   self.policy.current not in g.rooms):
             self.policy.current = builder.room_at(here)
-        if self.parts.config.room_policy.passages and self._find_passages(t, g):
-            nxt = self.policy.choose_next(g, here, np.asarray(self.parts.trajectory[-200:]))
-            if nxt is not None:
-                self.parts.event(t, f"room query: go to {nxt}")
-                return True
+        if self.parts.config.room_policy.passages and self._find_passages(t, g) and \
+                self._room_query(t, here) is not None:
+            return True
         if self.policy.current in g.rooms and g.rooms[self.policy.current].state == \
                 "unvisited":
             g.set_room_state(self.policy.current, "exploring")
@@ -293,19 +291,16 @@ class RoomExploration:
                 return ahead
             parts.event(t, "nothing left unexplored")
             self.policy.current = builder.room_at(here)
-            if self.policy.current is None and \
-                    self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:])):
-                parts.event(t, f"room query: go to {self.policy.current}")
+            if self.policy.current is None:
+                self._room_query(t, here)
         for _ in range(len(g.rooms) + 1):
             rid = self.policy.current
             if rid is None or rid not in g.rooms:
                 break
             room = g.rooms[rid]
             if rid in self.passages:
-                nxt = self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:]))
-                if nxt is None:
+                if self._room_query(t, here) is None:
                     break
-                parts.event(t, f"room query: go to {nxt}")
                 continue
             mask = builder.dense_mask(room.mask, occ.grid)
             if builder.room_at(here) != rid and room.state == "unvisited":
@@ -324,13 +319,20 @@ class RoomExploration:
             if room.state != "covered":
                 parts.event(t, f"{rid} covered")
             g.set_room_state(rid, "covered")
-            nxt = self.policy.choose_next(g, here, np.asarray(parts.trajectory[-200:]))
-            if nxt is None:
+            if self._room_query(t, here) is None:
                 break
-            parts.event(t, f"room query: go to {nxt}")
         ahead = self._into_unexplored(here) if self.policy.current == UNEXPLORED else None
         self._purpose = Phase.EXPLORE
         return ahead if ahead is not None else self._frontier(here)
+
+    def _room_query(self, t: float, here: np.ndarray) -> str | None:
+        """The policy's room query, told the robot's recent track, with its event; the room
+        chosen (None when every room is covered)."""
+        nxt = self.policy.choose_next(self.parts.builder.graph, here,
+                                      np.asarray(self.parts.trajectory[-200:]))
+        if nxt is not None:
+            self.parts.event(t, f"room query: go to {nxt}")
+        return nxt
 
     def _supports(self, rid: str, grid: GridSpec) -> np.ndarray | None:
         """For a small goal, the cells within ``SUPPORT_REACH`` of the tables, counters,

@@ -316,9 +316,8 @@ def is_passage(polygon: np.ndarray, doors: int, rule: PassageRule = PassageRule(
     if doors < rule.min_doors or len(polygon) < 3:
         return False
     width = room_width(polygon)
-    x, y = polygon[:, 0], polygon[:, 1]
-    area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-    return 0.0 < width <= rule.max_width and area >= rule.min_elongation * width ** 2
+    return 0.0 < width <= rule.max_width and \
+        Polygon(polygon).area >= rule.min_elongation * width ** 2
 
 
 def match_labels(previous: np.ndarray, labels: np.ndarray, min_share: float = 0.2
