@@ -104,3 +104,15 @@ def test_the_grid_search_finds_the_kd_trees_neighbours_on_real_scans():
     few = rng.normal(size=(5, 3))
     assert np.array_equal(denoise_ranges(few, np.zeros(3)), _kd_tree_reference(few, np.zeros(3)))
     assert len(denoise_ranges(few[:1], np.zeros(3))) == 1
+
+
+def test_beams_equally_far_at_the_kth_distance_are_taken_in_their_order():
+    """Thirty returns along one beam (a repeated direction, as a non-repetitive pattern can
+    give): all at distance 0 from each other, so the 24 nearest are a choice; the first 24 are
+    taken, and each point's range becomes their lower median."""
+    ranges = 1.0 + 0.001 * np.arange(30)
+    u = np.array([0.6, 0.8, 0.0])
+    points = ranges[:, None] * u
+    out = denoise_ranges(points, np.zeros(3))
+    assert np.allclose(np.linalg.norm(out, axis=1), ranges[11])
+    assert np.allclose(out / np.linalg.norm(out, axis=1)[:, None], u)

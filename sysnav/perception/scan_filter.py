@@ -28,95 +28,104 @@ import numpy as np
 def _median_ranges(u: np.ndarray, r: np.ndarray, k: int, rho: float, gate: float
                    ) -> np.ndarray:
     """Per beam: the lower median range over its ``k`` nearest beams (chord distance below
-    ``rho``, itself included) whose range is within ``gate`` of its own."""
+    ``rho``, itself included; of beams equally far at the k-th distance, the first in cell
+    order) whose range is within ``gate`` of its own."""
     n = u.shape[0]
     inv = 1.0 / rho
     # Cells are offset by two along each axis, so that every neighbour's key, and the key
     # before it, is a valid index.
     side = int(np.floor(2.0 * inv)) + 4
-    cell = np.empty((n, 3), np.int64)
     key = np.empty(n, np.int64)
     start = np.zeros(side * side * side + 1, np.int64)
     for i in range(n):
-        for a in range(3):
-            cell[i, a] = int(np.floor((u[i, a] + 1.0) * inv)) + 2
-        key[i] = (cell[i, 0] * side + cell[i, 1]) * side + cell[i, 2]
+        c0 = int(np.floor((u[i, 0] + 1.0) * inv)) + 2
+        c1 = int(np.floor((u[i, 1] + 1.0) * inv)) + 2
+        c2 = int(np.floor((u[i, 2] + 1.0) * inv)) + 2
+        key[i] = (c0 * side + c1) * side + c2
         start[key[i] + 1] += 1
     for c in range(side * side * side):
         start[c + 1] += start[c]
     # A counting sort in place (a copy of ``start`` costs more than the rest of the set-up):
     # afterwards ``end[c]`` is where cell c's members end, ``end[c - 1]`` where they start.
+    # Coordinates apart (one array each), so that the distance loops vectorise.
     end = start
-    su = np.empty((n, 3))
-    sr = np.empty(n)
+    sx, sy, sz, sr = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    perm = np.empty(n, np.int64)
     for i in range(n):
         j = end[key[i]]
         end[key[i]] += 1
-        su[j, 0], su[j, 1], su[j, 2] = u[i, 0], u[i, 1], u[i, 2]
-        sr[j] = r[i]
+        sx[j], sy[j], sz[j], sr[j] = u[i, 0], u[i, 1], u[i, 2], r[i]
+        perm[j] = i
     bound = rho * rho
     out = np.empty(n)
-    near_d = np.empty(n)
-    near_j = np.empty(n, np.int64)
-    heap_d = np.empty(k)
-    heap_r = np.empty(k)
-    vals = np.empty(k)
-    for q in range(n):
-        ux, uy, uz = u[q, 0], u[q, 1], u[q, 2]
-        # Every beam within rho, gathered without a branch per candidate (the three cells
-        # along z are consecutive keys, so one run of members each).
-        m = 0
+    bx, by, bz, br = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    dd, near_d, near_r = np.empty(n), np.empty(n), np.empty(n)
+    rest, vals = np.empty(n), np.empty(n)
+    j0 = 0
+    while j0 < n:
+        # The beams of one cell share their candidates: those of the 27 cells round it (the
+        # three cells along z are consecutive keys, so one run of members each).
+        c = key[perm[j0]]
+        j1 = end[c]
+        cz, cy, cx = c % side, (c // side) % side, c // (side * side)
+        nb = 0
         for dx in range(-1, 2):
             for dy in range(-1, 2):
-                base = ((cell[q, 0] + dx) * side + cell[q, 1] + dy) * side + cell[q, 2]
+                base = ((cx + dx) * side + cy + dy) * side + cz
                 for j in range(end[base - 2], end[base + 1]):
-                    ex, ey, ez = ux - su[j, 0], uy - su[j, 1], uz - su[j, 2]
-                    d = ex * ex + ey * ey + ez * ez
-                    near_d[m] = d
-                    near_j[m] = j
-                    m += d < bound
-        # The k nearest of them in a max-heap on distance (all of them when there are no
-        # more than k: their order does not matter to the median).
-        h = 0
-        if m <= k:
+                    bx[nb], by[nb], bz[nb], br[nb] = sx[j], sy[j], sz[j], sr[j]
+                    nb += 1
+        for q in range(j0, j1):
+            ux, uy, uz, rq = sx[q], sy[q], sz[q], sr[q]
+            for t in range(nb):
+                ex, ey, ez = ux - bx[t], uy - by[t], uz - bz[t]
+                dd[t] = ex * ex + ey * ey + ez * ez
+            m = 0
+            for t in range(nb):
+                near_d[m], near_r[m] = dd[t], br[t]
+                m += dd[t] < bound
+            # The k-th distance, by taking the farthest off until k are left (there are
+            # rarely more than a few too many).
+            dk = np.inf
+            if m > k:
+                for t in range(m):
+                    rest[t] = near_d[t]
+                left = m
+                while left > k:
+                    top = 0
+                    for t in range(1, left):
+                        if rest[t] > rest[top]:
+                            top = t
+                    rest[top] = rest[left - 1]
+                    left -= 1
+                dk = rest[0]
+                for t in range(1, k):
+                    dk = max(dk, rest[t])
+            below = 0
             for t in range(m):
-                heap_r[t] = sr[near_j[t]]
-            h = m
-        else:
+                below += near_d[t] < dk
+            ties = k - below
+            cnt = 0
             for t in range(m):
-                d, rv = near_d[t], sr[near_j[t]]
-                if h < k:
-                    p = h
-                    h += 1
-                    while p > 0 and heap_d[(p - 1) >> 1] < d:
-                        heap_d[p], heap_r[p] = heap_d[(p - 1) >> 1], heap_r[(p - 1) >> 1]
-                        p = (p - 1) >> 1
-                    heap_d[p], heap_r[p] = d, rv
-                elif d < heap_d[0]:
-                    p = 0
-                    while True:
-                        c = 2 * p + 1
-                        if c >= k:
-                            break
-                        if c + 1 < k and heap_d[c + 1] > heap_d[c]:
-                            c += 1
-                        if heap_d[c] <= d:
-                            break
-                        heap_d[p], heap_r[p] = heap_d[c], heap_r[c]
-                        p = c
-                    heap_d[p], heap_r[p] = d, rv
-        # The lower median of their ranges within the gate, by insertion.
-        cnt = 0
-        for a in range(h):
-            rv = heap_r[a]
-            if abs(rv - r[q]) < gate:
-                p = cnt
-                while p > 0 and vals[p - 1] > rv:
-                    vals[p] = vals[p - 1]
-                    p -= 1
-                vals[p] = rv
-                cnt += 1
-        out[q] = vals[(cnt - 1) // 2]
+                d, rv = near_d[t], near_r[t]
+                take = d < dk
+                if not take and d == dk and ties > 0:
+                    take = True
+                    ties -= 1
+                vals[cnt] = rv
+                cnt += take and abs(rv - rq) < gate
+            # The lower median: the largest value with at most ``target`` values below it.
+            target = (cnt - 1) // 2
+            med = -np.inf
+            for a in range(cnt):
+                va = vals[a]
+                lt = 0
+                for b in range(cnt):
+                    lt += vals[b] < va
+                if lt <= target and va > med:
+                    med = va
+            out[perm[q]] = med
+        j0 = j1
     return out
 
 
