@@ -8,6 +8,7 @@ casts one batch. Pixel angles follow DESIGN.md section 2: column u has azimuth
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -114,6 +115,28 @@ def _unit(az: np.ndarray, el: np.ndarray) -> np.ndarray:
     return np.stack([ce * np.cos(az), ce * np.sin(az), np.sin(el)], axis=-1)
 
 
+@functools.lru_cache(maxsize=8)
+def _pattern_bank(spec: LidarSpec, inverted: bool) -> tuple[np.ndarray, ...]:
+    """The cycle of shifted scan patterns, made once a process for each LiDAR (an
+    evaluation worker builds a simulator an episode), read-only since every simulator
+    shares them."""
+    bank = tuple(_pattern(spec, inverted, k) for k in range(Lidar.PATTERNS))
+    for dirs in bank:
+        dirs.flags.writeable = False
+    return bank
+
+
+def _pattern(s: LidarSpec, inverted: bool, scan: int) -> np.ndarray:
+    k = np.arange(s.points)
+    shift = (scan * 0.7548776662466927) % 1.0
+    az = 2 * math.pi * ((k * 0.6180339887498949 + shift) % 1.0)
+    lo, hi = math.sin(s.min_elevation), math.sin(s.max_elevation)
+    el = np.arcsin(lo + (hi - lo) * (((k + 0.5) / s.points + shift * 0.37) % 1.0))
+    if inverted:
+        el = -el
+    return _unit(az, el).astype(np.float32)
+
+
 class Lidar:
     """A registered scan per call: hit points in the world frame, with range noise.
 
@@ -126,21 +149,10 @@ class Lidar:
         self.caster = caster
         self.spec = spec
         self.inverted = inverted
-        self._bank = [self._pattern(k) for k in range(self.PATTERNS)]
+        self._bank = _pattern_bank(spec, inverted)
         self._scan = 0
 
     PATTERNS = 32
-
-    def _pattern(self, scan: int) -> np.ndarray:
-        s = self.spec
-        k = np.arange(s.points)
-        shift = (scan * 0.7548776662466927) % 1.0
-        az = 2 * math.pi * ((k * 0.6180339887498949 + shift) % 1.0)
-        lo, hi = math.sin(s.min_elevation), math.sin(s.max_elevation)
-        el = np.arcsin(lo + (hi - lo) * (((k + 0.5) / s.points + shift * 0.37) % 1.0))
-        if self.inverted:
-            el = -el
-        return _unit(az, el).astype(np.float32)
 
     def directions(self) -> np.ndarray:
         """The next scan's directions in the sensor frame (a cycle of shifted patterns)."""
