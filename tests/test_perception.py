@@ -379,8 +379,11 @@ def _carve_table(vec, origin, stop, ts, length, ground_z, limit):
     return np.stack([sx[ok], sy[ok]], axis=-1)
 
 
-def test_the_carve_kernel_samples_the_beams_as_the_whole_table_does():
-    from sysnav.perception.mapping import _carve_samples
+def test_the_carve_kernel_finds_the_cells_of_the_whole_tables_samples():
+    from sysnav.grid import GridSpec
+    from sysnav.perception.mapping import _carve_cells
+
+    grid = GridSpec(-12.35, -9.8, 0.05, 500, 500)
 
     rng = np.random.default_rng(2)
     for ground_z in (0.0, np.float64(0.013), np.float32(-0.02)):
@@ -391,10 +394,13 @@ def test_the_carve_kernel_samples_the_beams_as_the_whole_table_does():
         stop = np.minimum(length - 0.075, 8.0)
         ts = np.arange(0.0, 8.0, 0.04, dtype=np.float32)
         kind = (np.zeros(1, dtype=np.float32) - ground_z).dtype
-        got = _carve_samples(vec, origin, stop, ts, length, np.array([ground_z, 0.4], dtype=kind))
-        want = _carve_table(vec, origin, stop, ts, length, ground_z, 0.4)
-        assert got.dtype == want.dtype and len(got) > 1000
-        assert np.array_equal(got, want)
+        rows, cols = _carve_cells(vec, origin, stop, ts, length,
+                                  np.array([ground_z, 0.4], dtype=kind), grid.origin_x,
+                                  grid.origin_y, grid.resolution)
+        samples = _carve_table(vec, origin, stop, ts, length, ground_z, 0.4)
+        want_rows, want_cols = grid.to_index(samples)
+        assert samples.dtype == np.float32 and len(samples) > 1000
+        assert np.array_equal(rows, want_rows) and np.array_equal(cols, want_cols)
 
 
 def test_a_cameras_4k_panorama_is_worked_on_at_1024_and_kept_whole_for_the_detector():

@@ -54,15 +54,17 @@ class MapConfig:
 
 
 @numba.njit(cache=True)
-def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np.ndarray,
-                   length: np.ndarray, ground_limit: np.ndarray) -> np.ndarray:
-    """The x/y of every sample along the beams (``vec`` from ``origin``, at distances ``ts``
-    along their ground track) before ``stop`` and no higher than ``ground_limit[1]`` above
-    ``ground_limit[0]``: the low part of each beam, which clears the cells it crosses. Each
-    beam is walked only to its own end, in the same float arithmetic as the whole-table
-    form, so the samples are that form's, bit for bit."""
+def _carve_cells(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np.ndarray,
+                 length: np.ndarray, ground_limit: np.ndarray, origin_x: float,
+                 origin_y: float, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """The grid row and column of every sample along the beams (``vec`` from ``origin``, at
+    distances ``ts`` along their ground track) before ``stop`` and no higher than
+    ``ground_limit[1]`` above ``ground_limit[0]``: the low part of each beam, which clears the
+    cells it crosses. Each beam is walked only to its own end; a sample's x/y is the
+    whole-table form's float32, its cell ``GridSpec.to_index``'s, bit for bit."""
     n, m = vec.shape[0], ts.shape[0]
-    out = np.empty((n * m, 2), np.float32)
+    rows = np.empty(n * m, np.int64)
+    cols = np.empty(n * m, np.int64)
     k = 0
     for i in range(n):
         for j in range(m):
@@ -70,10 +72,12 @@ def _carve_samples(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np
                 break
             frac = ts[j] / length[i]
             if origin[2] + vec[i, 2] * frac - ground_limit[0] <= ground_limit[1]:
-                out[k, 0] = origin[0] + vec[i, 0] * frac
-                out[k, 1] = origin[1] + vec[i, 1] * frac
+                x = np.float64(origin[0] + vec[i, 0] * frac)
+                y = np.float64(origin[1] + vec[i, 1] * frac)
+                cols[k] = np.int64(np.floor((x - origin_x) / resolution))
+                rows[k] = np.int64(np.floor((y - origin_y) / resolution))
                 k += 1
-    return out[:k]
+    return rows[:k], cols[:k]
 
 
 class OccupancyMap:
@@ -167,8 +171,8 @@ class OccupancyMap:
         # against this ground height (float32 for a Python float, float64 for a numpy one).
         kind = (np.zeros(1, dtype=np.float32) - ground_z).dtype
         limit = np.array([ground_z, c.band_low + 0.1], dtype=kind)
-        samples = _carve_samples(vec, origin, stop, ts, np.maximum(length, 1e-6), limit)
-        r, cc = g.to_index(samples)
+        r, cc = _carve_cells(vec, origin, stop, ts, np.maximum(length, 1e-6), limit,
+                             g.origin_x, g.origin_y, g.resolution)
         fr, fc = pr[floor], pc[floor]
         rr = cc2 = np.zeros(0, dtype=np.int64)
         if footprint_radius > 0:
