@@ -85,3 +85,15 @@ def clear_of(occupied: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolutio
         hit[inside] = occupied[rr[inside], cc[inside]]
         clear &= ~hit
     return clear
+
+
+def beside(mask: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Whether each cell (``rows``, ``cols``) has a ``mask`` cell among its eight neighbours
+    or is one: ``binary_dilation(mask, np.ones((3, 3)))[rows, cols]``, looked up for the
+    cells asked about rather than dilating the whole window."""
+    padded = np.pad(mask, 1)
+    out = np.zeros(len(rows), dtype=bool)
+    for dr in range(3):
+        for dc in range(3):
+            out |= padded[rows + dr, cols + dc]
+    return out

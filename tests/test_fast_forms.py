@@ -132,3 +132,17 @@ def test_clearance_at_a_few_cells_is_the_whole_maps_distance_transform_bit_for_b
             a = nearest_frontier(grid, free, known, occupied, here, radius, rejected)
             b = _nearest_frontier_whole_map(grid, free, known, occupied, here, radius, rejected)
             assert (a is None and b is None) or np.array_equal(a, b)
+
+
+def test_beside_is_a_3x3_dilation_looked_up_at_the_cells_asked_about():
+    from scipy import ndimage
+
+    from sysnav.grid import beside
+
+    rng = np.random.default_rng(4)
+    for t in range(200):
+        shape = tuple(int(n) for n in rng.integers(1, 50, 2))
+        mask = rng.random(shape) < rng.uniform(0.0, 0.4)
+        rows, cols = np.nonzero(rng.random(shape) < rng.uniform(0.0, 0.5))
+        want = ndimage.binary_dilation(mask, structure=np.ones((3, 3), dtype=bool))
+        assert np.array_equal(beside(mask, rows, cols), want[rows, cols])

@@ -15,7 +15,6 @@ from dataclasses import dataclass, replace
 from enum import StrEnum
 
 import numpy as np
-from scipy import ndimage
 
 from sysnav.control.global_planner import PlannerConfig, plan_path
 from sysnav.control.local_planner import LocalPlan, LocalPlanner, LocalPlannerConfig
@@ -23,6 +22,7 @@ from sysnav.control.motion import motion_module, speed_scale
 from sysnav.control.progress import ProgressChecker
 from sysnav.control.recovery import Recovery
 from sysnav.embodiments import Embodiment
+from sysnav.grid import beside
 from sysnav.perception.mapping import OccupancyMap
 from sysnav.perception.scan_filter import denoise_ranges
 from sysnav.perception.scan_memory import BlindMemory
@@ -169,13 +169,13 @@ class BaseAutonomy:
         from the scan)."""
         sub, sl = occ.window((pose.x, pose.y), self.config.local_window)
         if self._near is not None:
-            cells = occ.step[sl] > self.body.step_height
             # A wall's foot is a "step" too: its low returns, spread by range noise, fill
             # the cell in front of it, 5 cm nearer than its face. The scan's band points
-            # already stand for anything tall, so only steps away from tall cells count.
-            tall = ndimage.binary_dilation(occ.top[sl] >= occ.config.band_low,
-                                           structure=np.ones((3, 3), dtype=bool))
-            r, c = np.nonzero(cells & ~tall)
+            # already stand for anything tall, so only steps with no tall cell among their
+            # eight neighbours count (looked up for the few step cells alone).
+            r, c = np.nonzero(occ.step[sl] > self.body.step_height)
+            tall = beside(occ.top[sl] >= occ.config.band_low, r, c)
+            r, c = r[~tall], c[~tall]
             return np.vstack([self._near[:, :2], self._far, sub.to_world(r, c),
                               self.memory.blind_points()[:, :2]])
         r, c = np.nonzero(occ.blocked(self.body)[sl])
