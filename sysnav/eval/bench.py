@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from sysnav.eval.provenance import environment
+from sysnav.eval.threads import child_threads, thread_environment
 
 BUDGETS = {"agent_step_ms": 20.0, "scan_step_ms": None, "panorama_update_ms": 100.0,
            "panorama_step_ms": None,
@@ -150,12 +151,14 @@ def _stats(xs: list[float]) -> dict[str, float]:
 
 def run_bench(seconds: float = SIM_SECONDS) -> dict[str, Any]:
     ctx = mp.get_context("spawn")
-    with ctx.Pool(1, maxtasksperchild=1) as pool:
-        apt = pool.apply(_scenario, ("apartment", seconds))
-    with ctx.Pool(1, maxtasksperchild=1) as pool:
-        bld = pool.apply(_scenario, ("building", seconds))
-    with ctx.Pool(1, maxtasksperchild=1) as pool:
-        factor = pool.apply(_sim_factor)[0]
+    # One core each, so one thread in each native pool (``sysnav.eval.threads``).
+    with child_threads(1):
+        with ctx.Pool(1, maxtasksperchild=1) as pool:
+            apt = pool.apply(_scenario, ("apartment", seconds))
+        with ctx.Pool(1, maxtasksperchild=1) as pool:
+            bld = pool.apply(_scenario, ("building", seconds))
+        with ctx.Pool(1, maxtasksperchild=1) as pool:
+            factor = pool.apply(_sim_factor)[0]
     out: dict[str, Any] = {
         "agent_step_ms": _stats(apt["agent"]),
         "scan_step_ms": _stats(apt["step"]),
@@ -205,7 +208,8 @@ def _figure(res: dict[str, Any], key: str) -> dict[str, float]:
 
 def _bench_process(root: Path, seconds: float) -> dict[str, Any]:
     """``sysnav bench --json`` of the source tree at ``root``, in a fresh interpreter."""
-    env = dict(os.environ, PYTHONPATH=str(root), HF_HUB_OFFLINE="1")
+    # Pools of one thread for either tree, also one from before ``sysnav.eval.threads``.
+    env = dict(thread_environment(1), PYTHONPATH=str(root), HF_HUB_OFFLINE="1")
     res = subprocess.run([sys.executable, "-m", "sysnav.cli.main", "bench", "--json",
                           "--seconds", str(seconds)], cwd=root, env=env, capture_output=True,
                          text=True)

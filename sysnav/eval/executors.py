@@ -20,6 +20,7 @@ from typing import Any, Protocol
 
 from sysnav.errors import SysNavInputError
 from sysnav.eval.job import EvalJob, failed_result, run_job
+from sysnav.eval.threads import child_threads
 
 OnResult = Callable[[dict[str, Any]], None]
 
@@ -83,7 +84,8 @@ class LocalExecutor:
     def _spawn(self) -> _Slot:
         parent, child = self.ctx.Pipe()
         proc = self.ctx.Process(target=_worker, args=(child, self.threads), daemon=True)
-        proc.start()
+        with child_threads(self.threads):
+            proc.start()
         child.close()
         return _Slot(proc, parent)
 
