@@ -146,3 +146,20 @@ def test_beside_is_a_3x3_dilation_looked_up_at_the_cells_asked_about():
         rows, cols = np.nonzero(rng.random(shape) < rng.uniform(0.0, 0.5))
         want = ndimage.binary_dilation(mask, structure=np.ones((3, 3), dtype=bool))
         assert np.array_equal(beside(mask, rows, cols), want[rows, cols])
+
+
+def test_lidar_hit_points_are_numpys_masked_form_bit_for_bit():
+    from sysnav.sim.sensors import _hit_points
+
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 7, 1000, 20000):
+        dirs = rng.normal(size=(n, 3)).astype(np.float32)
+        dist = np.where(rng.random(n) < 0.8, rng.uniform(0.1, 40, n), 0).astype(np.float32)
+        position = rng.normal(size=3).astype(np.float32)
+        keep = dist > 0
+        noise = rng.standard_normal(int(keep.sum()), dtype=np.float32) * np.float32(0.02)
+        r = dist[keep]
+        r += noise
+        want = position[None, :] + dirs[keep] * r[:, None]
+        got = _hit_points(position, dirs, dist, noise)
+        assert got.dtype == np.float32 and np.array_equal(got, want)

@@ -12,6 +12,7 @@ import functools
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from sysnav.sim.columns import ColumnRenderer
@@ -137,6 +138,22 @@ def _pattern(s: LidarSpec, inverted: bool, scan: int) -> np.ndarray:
     return _unit(az, el).astype(np.float32)
 
 
+@numba.njit(cache=True)
+def _hit_points(position: np.ndarray, dirs: np.ndarray, dist: np.ndarray, noise: np.ndarray
+                ) -> np.ndarray:
+    """``position + dirs * (dist + noise)`` for the beams that hit (``dist > 0``, in order),
+    in float32 as numpy's masked form computes it, without its gathered copies."""
+    out = np.empty((noise.shape[0], 3), np.float32)
+    j = 0
+    for i in range(dist.shape[0]):
+        if dist[i] > 0:
+            r = dist[i] + noise[j]
+            for a in range(3):
+                out[j, a] = position[a] + dirs[i, a] * r
+            j += 1
+    return out
+
+
 class Lidar:
     """A registered scan per call: hit points in the world frame, with range noise.
 
@@ -165,9 +182,9 @@ class Lidar:
         dist = self.caster.distances(position, dirs, max_range=self.spec.max_range,
                                      min_range=self.spec.min_range)
         keep = dist > 0
-        r = dist[keep]
-        r += rng.standard_normal(r.size, dtype=np.float32) * np.float32(self.spec.range_noise)
-        return np.asarray(position, dtype=np.float32)[None, :] + dirs[keep] * r[:, None]
+        noise = rng.standard_normal(int(keep.sum()), dtype=np.float32) * \
+            np.float32(self.spec.range_noise)
+        return _hit_points(np.asarray(position, dtype=np.float32), dirs, dist, noise)
 
 
 def shade(mesh: WorldMesh, triangle: np.ndarray) -> np.ndarray:
