@@ -163,3 +163,28 @@ def test_lidar_hit_points_are_numpys_masked_form_bit_for_bit():
         want = position[None, :] + dirs[keep] * r[:, None]
         got = _hit_points(position, dirs, dist, noise)
         assert got.dtype == np.float32 and np.array_equal(got, want)
+
+
+def test_projecting_only_the_flagged_columns_misses_no_point_and_changes_none():
+    from sysnav.perception.projection import project_to_panorama
+    from sysnav.types import Pose
+
+    rng = np.random.default_rng(6)
+    for t in range(120):
+        n = int(rng.integers(5, 20000))
+        points = rng.normal(size=(n, 3)) * rng.uniform(0.1, 10)
+        points[:4] = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
+        camera = Pose(*rng.normal(size=3), float(rng.uniform(-7, 7)))
+        width = int(rng.choice([64, 1024, 2048]))
+        columns = rng.random(width) < rng.uniform(0.0, 0.3)
+        v0, u0, r0 = project_to_panorama(points, camera, width, width // 2)
+        v, u, r = project_to_panorama(points, camera, width, width // 2, columns)
+        assert np.array_equal(r, r0)
+        assert (v[columns[u0]] >= 0).all()
+        got = v >= 0
+        assert np.array_equal(v[got], v0[got]) and np.array_equal(u[got], u0[got])
+        # and none projected that lies two columns or more from every flagged one
+        wide = columns.copy()
+        for shift in (-2, -1, 1, 2):
+            wide |= np.roll(columns, shift)
+        assert not (got & ~wide[u0]).any()

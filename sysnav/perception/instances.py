@@ -219,13 +219,18 @@ class InstanceFusion:
         if len(points) == 0:
             self.unplaced = list(detections)
             return changed
-        v, u, rng = project_to_panorama(points, panorama.pose, w, h)
         cam = np.array([panorama.pose.x, panorama.pose.y, panorama.pose.z])
         label = np.full(h * w, -1, dtype=np.int32)
         flat = [np.flatnonzero(det.mask) for det in detections]
+        columns = np.zeros(w, dtype=bool)
         for k, cells in enumerate(flat):
             label[cells] = k
-        point_label = label[v * w + u]
+            columns[cells % w] = True
+        # Only points in the masks' columns are projected (the others lie in no mask).
+        v, u, rng = project_to_panorama(points, panorama.pose, w, h, columns)
+        point_label = np.full(len(points), -1, dtype=np.int32)
+        seen = np.flatnonzero(v >= 0)
+        point_label[seen] = label[v[seen] * w + u[seen]]
         inside = np.flatnonzero(point_label >= 0)
         order = inside[np.argsort(point_label[inside], kind="stable")]
         bounds = np.searchsorted(point_label[order], np.arange(len(detections) + 1))
