@@ -188,3 +188,26 @@ def test_projecting_only_the_flagged_columns_misses_no_point_and_changes_none():
         for shift in (-2, -1, 1, 2):
             wide |= np.roll(columns, shift)
         assert not (got & ~wide[u0]).any()
+
+
+def test_the_distance_transform_is_scipys_bit_for_bit():
+    from scipy import ndimage
+
+    from sysnav.grid import distance_transform
+    from sysnav.sim.generator import generate_world
+    from sysnav.sim.truth import obstacle_mask
+
+    rng = np.random.default_rng(7)
+    masks = [np.ones((3, 4), dtype=bool), np.zeros((2, 5), dtype=bool),
+             np.ones((1, 1), dtype=bool), np.zeros((0, 3), dtype=bool)]
+    for t in range(150):
+        shape = tuple(int(n) for n in rng.integers(1, 90, 2))
+        masks.append(rng.random(shape) < rng.uniform(0.2, 1.0))
+        blobs = ndimage.binary_dilation(rng.random(shape) < 0.01, iterations=3)
+        masks.append(~blobs)
+    world = generate_world("apartment", 3, 6)
+    grid = GridSpec.covering(*world.bounds(), 0.05, margin=1.0)
+    masks.append(~obstacle_mask(world, grid, 1.0, 0.05))
+    for mask in masks:
+        assert np.array_equal(distance_transform(mask), ndimage.distance_transform_edt(mask))
+

@@ -19,7 +19,7 @@ from scipy import ndimage
 
 from sysnav.agents.mid_level import AgentParts
 from sysnav.agents.protocol import Phase
-from sysnav.grid import GridSpec, clear_of
+from sysnav.grid import GridSpec, clear_of, distance_transform
 from sysnav.planning.contexts import frontier_infos
 from sysnav.planning.exploration import InRoomExplorer, goal_cover
 from sysnav.planning.frontiers import Frontier, frontier_cells, frontier_clusters
@@ -366,7 +366,7 @@ class RoomExploration:
     def _room_entry(self, room: RoomNode, mask: np.ndarray) -> np.ndarray:
         """The room's most open cell near its centroid: a safe first waypoint inside it."""
         occ = self.parts.perception.map
-        clearance = ndimage.distance_transform_edt(~occ.occupied()) * occ.grid.resolution
+        clearance = distance_transform(~occ.occupied()) * occ.grid.resolution
         ok = mask & (clearance > self.parts.body.radius + 0.2)
         rr, cc = np.nonzero(ok if ok.any() else mask)
         xy = occ.grid.to_world(rr, cc)

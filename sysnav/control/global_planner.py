@@ -11,10 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 
 
 ESCAPE_COST = 50.0
@@ -46,7 +45,7 @@ def cost_grid(blocked: np.ndarray, known_free: np.ndarray, resolution: float, ra
     look tight on the map, the route takes the widest unless it is much longer (with one
     flat cost the shortest wins: a gap 2.5 cm wider than the robot over a door with 7 cm to
     spare a few metres further)."""
-    clearance = ndimage.distance_transform_edt(~blocked) * resolution
+    clearance = distance_transform(~blocked) * resolution
     cost = np.where(known_free, 1.0, cfg.unknown_cost)
     soft = np.clip((cfg.clearance_soft - (clearance - radius)) / cfg.clearance_soft, 0.0, 1.0)
     cost = cost + cfg.clearance_weight * soft

@@ -41,7 +41,7 @@ import numpy as np
 from scipy import ndimage
 
 from sysnav.control.global_planner import cost_grid, sweep_from
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 from sysnav.scene.builder import D_COVER
 from sysnav.vocabulary import TYPICAL_SIZE
 
@@ -251,7 +251,7 @@ class InRoomExplorer:
             keep = self.rng.choice(len(sr), cfg.max_surface, replace=False)
             sr, sc = sr[keep], sc[keep]
         surf_xy = grid.to_world(sr + r0, sc + c0)
-        clearance = ndimage.distance_transform_edt(~w_occ) * res
+        clearance = distance_transform(~w_occ) * res
         ok = w_free & w_room & (clearance > self.radius + cfg.clearance)
         step = max(1, int(round(cfg.candidate_spacing / res)))
         lattice = np.zeros_like(ok)

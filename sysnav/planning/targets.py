@@ -11,9 +11,8 @@ the robot's clearance allows, with the object in sight on the robot's own 2.5D m
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 from sysnav.perception.instances import ObjectInstance
 from sysnav.planning.contexts import object_info
 from sysnav.planning.exploration import line_of_sight
@@ -252,7 +251,7 @@ def window_clearance(occupied: np.ndarray, rows: slice, cols: slice, upto: float
     it is at most ``upto`` (beyond that, no less than ``upto``): the distance transform of
     the window grown by ``upto`` and two cells, not of the whole map."""
     if not occupied.any():
-        return (ndimage.distance_transform_edt(~occupied) * resolution)[rows, cols]
+        return (distance_transform(~occupied) * resolution)[rows, cols]
     rows = slice(*rows.indices(occupied.shape[0])[:2])
     cols = slice(*cols.indices(occupied.shape[1])[:2])
     pad = int(np.ceil(upto / resolution)) + 2
@@ -263,7 +262,7 @@ def window_clearance(occupied: np.ndarray, rows: slice, cols: slice, upto: float
     inner = (slice(rows.start - r0, rows.stop - r0), slice(cols.start - c0, cols.stop - c0))
     if not around.any():
         return np.full((rows.stop - rows.start, cols.stop - cols.start), np.inf)
-    return (ndimage.distance_transform_edt(~around) * resolution)[inner]
+    return (distance_transform(~around) * resolution)[inner]
 
 
 def box_gap(node: ObjectNode, xy: np.ndarray) -> np.ndarray:

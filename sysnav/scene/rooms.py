@@ -35,7 +35,7 @@ from skimage.measure import find_contours
 from skimage.morphology import skeletonize
 from skimage.segmentation import watershed
 
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
     walls = wall_mask(occupied, top, res, cfg)
     if cfg.open_plan_lines:
         walls = walls | opening_lines(walls, free, occupied, res, cfg)
-    clearance = ndimage.distance_transform_edt(~walls) * res
+    clearance = distance_transform(~walls) * res
     seeds, n = ndimage.label(free & (clearance > cfg.door_half_width))
     if n:
         sizes = ndimage.sum_labels(np.ones_like(seeds), seeds,
@@ -101,7 +101,7 @@ def segment_rooms(free: np.ndarray, occupied: np.ndarray, top: np.ndarray, grid:
     _, idx = ndimage.distance_transform_edt(seeds == 0, return_indices=True)
     grown = seeds[idx[0], idx[1]]
     labels = np.where(free, grown, 0).astype(np.int32)
-    reach = ndimage.distance_transform_edt(seeds == 0) * res
+    reach = distance_transform(seeds == 0) * res
     labels[reach > 6.0] = 0
     doors: dict[tuple[int, int], tuple[float, float]] = {}
     for axis in (0, 1):
@@ -218,7 +218,7 @@ def _add_hall_seeds(seeds: np.ndarray, free: np.ndarray, furniture: np.ndarray,
     and its wall is narrow because of the furniture, not the walls, so it seeds nothing."""
     grow = cfg.door_half_width - cfg.hall_half_width + res
     body = (seeds > 0) | (furniture & (clearance > cfg.door_half_width))
-    near = ndimage.distance_transform_edt(~body) * res <= grow if body.any() else \
+    near = distance_transform(~body) * res <= grow if body.any() else \
         np.zeros(seeds.shape, dtype=bool)
     strips, n = ndimage.label(free & (clearance > cfg.hall_half_width) & ~near)
     if n == 0:
@@ -305,7 +305,7 @@ def room_width(polygon: np.ndarray, resolution: float = 0.1) -> float:
     axis = skeletonize(inside)
     if not axis.any():
         return 0.0
-    return 2.0 * float(np.percentile(ndimage.distance_transform_edt(inside)[axis], 90)) * \
+    return 2.0 * float(np.percentile(distance_transform(inside)[axis], 90)) * \
         resolution
 
 

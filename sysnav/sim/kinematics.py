@@ -12,10 +12,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from sysnav.embodiments import Embodiment
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 from sysnav.sim.raster import draw
 from sysnav.sim.truth import obstacle_mask
 from sysnav.sim.world import World
@@ -46,7 +45,7 @@ class CollisionMap:
                 region = np.zeros(grid.shape, dtype=bool)
                 draw(region, grid, obj.footprint())
                 ground[region] = np.maximum(ground[region], obj.top)
-        clearance = (ndimage.distance_transform_edt(~blocked) * resolution).astype(np.float32)
+        clearance = (distance_transform(~blocked) * resolution).astype(np.float32)
         return CollisionMap(grid, clearance, ground, margin=resolution)
 
     def clearance_at(self, xy: np.ndarray) -> np.ndarray:

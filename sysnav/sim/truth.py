@@ -16,7 +16,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from sysnav.embodiments import Embodiment
-from sysnav.grid import GridSpec
+from sysnav.grid import GridSpec, distance_transform
 from sysnav.sim.raster import draw
 from sysnav.sim.raycast import RayCaster
 from sysnav.sim.world import World, WorldObject, solid_wall_footprints
@@ -71,7 +71,7 @@ def traversability(world: World, radius: float, resolution: float = 0.05,
     xmin, ymin, xmax, ymax = world.bounds()
     grid = GridSpec.covering(xmin, ymin, xmax, ymax, resolution, margin=0.5)
     obstacle = obstacle_mask(world, grid, obstacle_top, step_height)
-    clearance = ndimage.distance_transform_edt(~obstacle) * resolution
+    clearance = distance_transform(~obstacle) * resolution
     free = clearance > radius
     inside = np.zeros(grid.shape, dtype=bool)
     for room in world.rooms:
