@@ -211,3 +211,31 @@ def test_the_distance_transform_is_scipys_bit_for_bit():
     for mask in masks:
         assert np.array_equal(distance_transform(mask), ndimage.distance_transform_edt(mask))
 
+
+def test_the_maps_height_and_step_kernels_are_the_ufunc_at_forms():
+    from sysnav.perception.mapping import _fold_steps, _raise
+
+    rng = np.random.default_rng(8)
+    for t in range(120):
+        top = rng.uniform(-0.5, 2, (40, 50)).astype(np.float32)
+        step = rng.uniform(0, 0.3, (40, 50)).astype(np.float32)
+        peak = rng.uniform(0, 0.4, (40, 50)).astype(np.float32)
+        n = int(rng.integers(1, 2000))
+        rows, cols = rng.integers(0, 40, n), rng.integers(0, 50, n)
+        if t % 3 == 0:
+            rows, cols = rng.integers(20, 23, n), rng.integers(30, 32, n)
+        heights = rng.uniform(0.01, 0.4, n).astype(np.float64 if t % 2 else np.float32)
+        want = top.copy()
+        np.maximum.at(want, (rows, cols), heights)
+        _raise(top, rows, cols, heights)
+        assert np.array_equal(top, want)
+        cells, which = np.unique(rows * 50 + cols, return_inverse=True)
+        scan = np.zeros(len(cells), dtype=np.float32)
+        np.maximum.at(scan, which, heights)
+        r, c = np.divmod(cells, 50)
+        want_step, want_peak = step.copy(), peak.copy()
+        was = want_peak[r, c]
+        want_step[r, c] = np.maximum(want_step[r, c], np.minimum(was, scan))
+        want_peak[r, c] = np.maximum(was, scan)
+        _fold_steps(step, peak, rows, cols, heights)
+        assert np.array_equal(step, want_step) and np.array_equal(peak, want_peak)

@@ -80,6 +80,43 @@ def _carve_cells(vec: np.ndarray, origin: np.ndarray, stop: np.ndarray, ts: np.n
     return rows[:k], cols[:k]
 
 
+@numba.njit(cache=True)
+def _raise(top: np.ndarray, rows: np.ndarray, cols: np.ndarray, heights: np.ndarray) -> None:
+    """``np.maximum.at(top, (rows, cols), heights)``: the maximum taken in the heights'
+    precision and stored in the map's float32, as the ufunc does, without its slow path."""
+    for i in range(rows.shape[0]):
+        r, c = rows[i], cols[i]
+        if heights[i] > top[r, c]:
+            top[r, c] = heights[i]
+
+
+@numba.njit(cache=True)
+def _fold_steps(step: np.ndarray, peak: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                heights: np.ndarray) -> None:
+    """Per cell the scan's highest low return (from 0, in float32), then ``step`` raised to
+    it, no higher than the cell's highest return before, and ``peak`` to the higher of the
+    two: a step is what two scans agree on. The cells' maxima are gathered in a scratch
+    window over the points' cells, not sorted out by ``np.unique``."""
+    r0, c0 = rows.min(), cols.min()
+    h, w = rows.max() - r0 + 1, cols.max() - c0 + 1
+    scan = np.full((h, w), -1.0, np.float32)
+    for i in range(rows.shape[0]):
+        a, b = rows[i] - r0, cols[i] - c0
+        if scan[a, b] < 0:
+            scan[a, b] = 0.0
+        if heights[i] > scan[a, b]:
+            scan[a, b] = heights[i]
+    for a in range(h):
+        for b in range(w):
+            m = scan[a, b]
+            if m < 0:
+                continue
+            r, c = a + r0, b + c0
+            p = peak[r, c]
+            step[r, c] = max(step[r, c], min(p, m))
+            peak[r, c] = max(p, m)
+
+
 class OccupancyMap:
     def __init__(self, config: MapConfig = MapConfig(band_high=1.0), seed: int = 0) -> None:
         if config.band_high is None:
@@ -210,17 +247,9 @@ class OccupancyMap:
         # looking up, a LiDAR mounted upright) would make every cell under it a wall.
         high = (rel_z > c.band_low) & (rel_z <= c.height_cap)
         if high.any():
-            tr, tc = pr[high], pc[high]
-            np.maximum.at(self.top, (tr, tc), rel_z[high])
+            _raise(self.top, pr[high], pc[high], rel_z[high])
         if low.any():
-            lr, lc = pr[low], pc[low]
-            cells, which = np.unique(lr * g.cols + lc, return_inverse=True)
-            scan_max = np.zeros(len(cells), dtype=np.float32)
-            np.maximum.at(scan_max, which, rel_z[low])
-            sr, sc = np.divmod(cells, g.cols)
-            peak = self.step_peak[sr, sc]
-            self.step[sr, sc] = np.maximum(self.step[sr, sc], np.minimum(peak, scan_max))
-            self.step_peak[sr, sc] = np.maximum(peak, scan_max)
+            _fold_steps(self.step, self.step_peak, pr[low], pc[low], rel_z[low])
         self.version += 1
 
     def update_heights(self, points: np.ndarray, ground_z: float = 0.0) -> None:
