@@ -15,7 +15,9 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+
+import torch
+import torch.nn.functional as F
 
 
 @dataclass(frozen=True)
@@ -42,25 +44,18 @@ class BertEncoder:
         from safetensors.torch import load_file
 
         self.shape = BertShape.read(path)
-        self.w: dict[str, Any] = load_file(str(path / "model.safetensors"))
+        self.w: dict[str, torch.Tensor] = load_file(str(path / "model.safetensors"))
         self.head_size = self.shape.hidden // self.shape.heads
         self.scaling = self.head_size ** -0.5
 
-    def _norm(self, x, name: str):
-        import torch.nn.functional as F
-
+    def _norm(self, x: torch.Tensor, name: str) -> torch.Tensor:
         return F.layer_norm(x, (self.shape.hidden,), self.w[f"{name}.weight"],
                             self.w[f"{name}.bias"], self.shape.eps)
 
-    def _linear(self, x, name: str):
-        import torch.nn.functional as F
-
+    def _linear(self, x: torch.Tensor, name: str) -> torch.Tensor:
         return F.linear(x, self.w[f"{name}.weight"], self.w[f"{name}.bias"])
 
-    def __call__(self, ids, mask):
-        import torch
-        import torch.nn.functional as F
-
+    def __call__(self, ids: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         w = self.w
         batch, length = ids.shape
         positions = torch.arange(length)[None, :]
