@@ -169,10 +169,8 @@ def _squared_distances(mask: np.ndarray) -> np.ndarray:
             v[k] = q
             z[k] = s if k > 0 else -inf
             z[k + 1] = inf
-        if k < 0:
-            for c in range(w):
-                out[r, c] = inf
-            continue
+        # Some column holds a False cell (an all-True mask went to scipy), so every row has
+        # a finite entry and an envelope.
         j = 0
         for c in range(w):
             while z[j + 1] < c:

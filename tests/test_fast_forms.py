@@ -176,7 +176,7 @@ def test_projecting_only_the_flagged_columns_misses_no_point_and_changes_none():
         points[:4] = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
         camera = Pose(*rng.normal(size=3), float(rng.uniform(-7, 7)))
         width = int(rng.choice([64, 1024, 2048]))
-        columns = rng.random(width) < rng.uniform(0.0, 0.3)
+        columns = rng.random(width) < (rng.uniform(0.0, 0.3) if t % 10 else 0.0)
         v0, u0, r0 = project_to_panorama(points, camera, width, width // 2)
         v, u, r = project_to_panorama(points, camera, width, width // 2, columns)
         assert np.array_equal(r, r0)

@@ -30,6 +30,8 @@ def project_to_panorama(points: np.ndarray, camera: Pose, width: int, height: in
         return v, u, rng
     v = np.full(len(rel), -1, dtype=np.int64)
     u = np.full(len(rel), -1, dtype=np.int64)
+    if not np.any(columns):
+        return v, u, rng
     near = np.flatnonzero(_near_columns(rel, camera.yaw, _widen(columns)))
     v[near], u[near] = _angles(rel[near], rng[near], camera.yaw, width, height)
     return v, u, rng

@@ -4,9 +4,10 @@
 The model runs as plain torch ops (``sysnav.reasoning.minilm``, the same hidden states as
 ``transformers``' BERT to the bit) with ``tokenizers``, then mean pooling and L2
 normalisation, exactly the sentence-transformers pipeline of this model: importing
-sentence-transformers alone costs about 7 s here, ``transformers``' BERT about 3 s, this path
-about 1 s. Torch runs on one thread, which is 30x faster than two for short phrases on this
-class of machine. Every phrase is encoded once per process and cached.
+sentence-transformers alone costs about 7 s here, and the encoder through ``transformers``'
+BERT loaded in 4 to 5 s; this one loads in about 2 s, torch's import included. Torch runs on
+one thread, which is 30x faster than two for short phrases on this class of machine. Every
+phrase is encoded once per process and cached.
 """
 
 from __future__ import annotations
